@@ -101,8 +101,33 @@ def test_misaligned_peg_stays_on_the_surface(cells, peg, offset, yaw):
     cell = cells[peg]
     cell.reset(offset=offset, yaw_error_deg=yaw)
     assert cell.approach() is False
-    assert abs(cell.peg_offset()[2]) < 1e-4
+    # it rests on the surface, or at most on its broken edge over the rim
+    assert -1e-4 < cell.peg_offset()[2] < cell.scene.edge_break + 1e-4
     assert cell.signal[2] < cell.control.contact_gained
+
+
+def _captured(cell, offset, yaw=0.0, cycles=8):
+    """Approach off the hole, then hold the set force (pause and sense) until it falls in."""
+    cell.reset(offset=offset, yaw_error_deg=yaw)
+    if cell.approach():
+        return True
+    for _ in range(cycles):
+        cell.pause()
+        if not cell.sense().contact:
+            return cell.detect_hole()
+    return False
+
+
+@pytest.mark.parametrize("peg,offset,yaw", [("cylinder", (0.0004, 0.0), 0.0),
+                                            ("square", (0.0, 0.0004), 0.0),
+                                            ("square", (0.0, 0.0), 1.0)])
+def test_broken_edge_and_damping_control_capture_the_peg(peg, offset, yaw):
+    """Beyond the clearance but on the broken edge, the held normal force pushes the peg
+    sideways (or turns it) into the hole; a sharp edge or a stiff controller does not."""
+    assert _captured(Cell(Scene(peg=peg)), offset, yaw)
+    assert not _captured(Cell(Scene(peg=peg, edge_break=0.0)), offset, yaw)
+    stiff = ControlParams(tangential_gain=0.0, rotational_gain=0.0)
+    assert not _captured(Cell(Scene(peg=peg), stiff), offset, yaw)
 
 
 def _enters(cell, offset):
@@ -112,9 +137,12 @@ def _enters(cell, offset):
 
 @pytest.mark.parametrize("peg,direction", [("cylinder", 0.0), ("square", 0.0),
                                            ("triangle", -90.0)])
-def test_entry_stops_at_the_nominal_clearance(cells, peg, direction):
-    """Bisection on the offset (along a face normal) beyond which the peg no longer enters."""
-    cell = cells[peg]
+def test_entry_stops_at_the_nominal_clearance(peg, direction):
+    """Bisection on the offset (along a face normal) beyond which the peg no longer enters.
+
+    The geometry's test: a sharp-edged peg (the default's broken edge lets the guarded move
+    slide in from a little further)."""
+    cell = Cell(Scene(peg=peg, edge_break=0.0))
     nominal = cell.scene.spec.clearance
     u = np.array([math.cos(math.radians(direction)), math.sin(math.radians(direction))])
     lo, hi = 0.0, 3 * nominal
@@ -176,12 +204,15 @@ def test_location_estimate_accumulates_commanded_motion(cells):
     cell = cells["cylinder"]
     cell.reset(offset=(0.002, 0.0))
     cell.approach()
+    # the damping control lets sliding friction hold a step back by about a tenth
     cell.compliant_move(90.0)
-    np.testing.assert_allclose(cell.location[:2], [0.0, cell.control.step_length], atol=2e-5)
+    np.testing.assert_allclose(cell.location[:2], [0.0, cell.control.step_length], atol=1.2e-4)
+    assert cell.location[1] < cell.control.step_length
     cell.compliant_move(180.0)
-    np.testing.assert_allclose(cell.location[:2], [-0.001, 0.001], atol=4e-5)
+    np.testing.assert_allclose(cell.location[:2], [-0.001, 0.001], atol=2e-4)
     # the true motion follows the command
-    np.testing.assert_allclose(cell.peg_offset()[:2], [0.001, 0.001], atol=1.5e-4)
+    np.testing.assert_allclose(cell.peg_offset()[:2], [0.002, 0.0] + cell.location[:2],
+                               atol=1.5e-4)
 
 
 def test_exploration_stops_at_the_area_border(cells):
@@ -199,8 +230,8 @@ def test_rotation_steps_turn_the_square_peg(cells):
     cell.reset(offset=(0.002, 0.002), yaw_error_deg=2.0)
     cell.approach()
     cell.compliant_move(rotation=-1)
-    assert cell.location[2] == pytest.approx(-cell.control.step_angle_deg, abs=1e-9)
-    assert cell.true_yaw_error_deg() == pytest.approx(1.0, abs=0.1)
+    assert cell.location[2] == pytest.approx(-cell.control.step_angle_deg, abs=0.12)
+    assert cell.true_yaw_error_deg() == pytest.approx(2.0 + cell.location[2], abs=0.05)
 
 
 def test_detect_hole_tells_success_from_false_alarm(cells):

@@ -11,8 +11,11 @@ Control modes (Appendix A.4):
   passes a threshold;
 - *force control*: the commanded pose moves along the tool axis in proportion to the force
   error, so that the peg exerts a set force on the environment;
-- *stiffness/damping control* (Fig. 5.11): tangential axes position controlled, the normal
-  axis force controlled; the compliant motion of the exploration phase.
+- *stiffness/damping control* (Fig. 5.11): the commanded velocity is modified by the sensed
+  wrench through a diagonal damping matrix, high on the normal axis (force control) and low on
+  the tangential axes and about the hole axis (nearly position control, yet yielding to a
+  steady side load such as the peg's broken edge on the hole's rim); the compliant motion of
+  the exploration phase, and the pause and sensing between motions.
 
 Task primitives (Sect. 5.3): :meth:`Cell.guarded_move`, :meth:`Cell.compliant_move` (70 cycles
 or until the contact is lost), :meth:`Cell.sense` (55 cycles stopped), :meth:`Cell.pause`
@@ -61,7 +64,12 @@ class ControlParams:
     explore_half_width: float = 0.0025    # the 5 mm exploration square (thesis)
     explore_half_angle_deg: float = 14.0  # the +-14 degree exploration range (thesis)
     force_gain: float = 1e-3              # m/s per N of normal force error
-    tangential_gain: float = 0.0          # m/s per N of tangential force (damping control)
+    # Damping control (Fig. 5.11): "low" gains on the tangential axes, chosen as the largest
+    # that keep the lag behind a commanded step within a tenth of it under sliding friction:
+    # 0.1 mm / (0.35 * 1.47 N * 0.5 s) = 3.9e-4 m/s per N; about the hole axis, 0.1 degree /
+    # (the square face's friction torque 5.7e-3 N m * 0.5 s) = 0.6 rad/s per N m.
+    tangential_gain: float = 4e-4         # m/s per N of tangential force
+    rotational_gain: float = 0.6          # rad/s per N m of torque about the tool axis
     settle_cycles: int = 60               # cycles to settle and record the weight at reset
     rest_skip: bool = True                # while sensing at rest, hold the physics still
     rest_speed: float = 2e-5              # m/s: the tool counts as at rest below this speed
@@ -70,8 +78,8 @@ class ControlParams:
         if not self.force_setpoint < self.contact_gained < self.contact_lost < 0:
             raise ValueError("thresholds must satisfy force_setpoint < contact_gained < "
                              "contact_lost < 0")
-        if self.tangential_gain < 0:
-            raise ValueError("tangential_gain must be non-negative")
+        if self.tangential_gain < 0 or self.rotational_gain < 0:
+            raise ValueError("tangential_gain and rotational_gain must be non-negative")
         for name in ("sense_cycles", "action_cycles", "pause_cycles", "settle_cycles"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be at least 1")
@@ -150,6 +158,8 @@ class Cell:
         self._site_force = self.model.sensor("ft_force").adr[0]
         self._site_torque = self.model.sensor("ft_torque").adr[0]
         self._peg = self.model.geom("peg").id
+        self._peg_geoms = {i for i in range(self.model.ngeom)
+                           if self.model.geom_bodyid[i] == self.model.body("peg").id}
         self._tool_site = self.model.site("tool").id
         self._tip_site = self.model.site("peg_tip").id
         self.hole_pos = np.array([*self.scene.hole_xy, self.scene.surface_z])
@@ -304,11 +314,11 @@ class Cell:
         f6 = np.zeros(6)
         for i in range(d.ncon):
             con = d.contact[i]
-            if self._peg not in (con.geom1, con.geom2):
+            if con.geom1 not in self._peg_geoms and con.geom2 not in self._peg_geoms:
                 continue
             mujoco.mj_contactForce(m, d, i, f6)
             f = con.frame.reshape(3, 3).T @ f6[:3]   # acts on geom2
-            if con.geom1 == self._peg:
+            if con.geom1 in self._peg_geoms:
                 f = -f
             total[:3] += f
             total[3:] += np.cross(con.pos - tip, f)
@@ -329,6 +339,13 @@ class Cell:
 
     def _tool_axis(self) -> np.ndarray:
         return self.r_cmd[:, 2]
+
+    def _yaw_compliance(self) -> float:
+        """Damping control about the hole axis: yield to the torque about the tool axis."""
+        c = self.control
+        if not c.rotational_gain:
+            return 0.0
+        return c.rotational_gain * float(self.r_cmd[2, :] @ self.raw[3:])
 
     def _normal_velocity(self, fz: float) -> np.ndarray:
         """Force control along the tool axis: move along +z_tool when pressing too little.
@@ -399,7 +416,7 @@ class Cell:
     def _hold(self, cycles: int, phase: str) -> None:
         self.phase = phase
         for _ in range(cycles):
-            self._cycle(self._normal_velocity(self.raw[2]), 0.0)
+            self._cycle(self._normal_velocity(self.raw[2]), self._yaw_compliance())
 
     def sense(self) -> SenseResult:
         """Stop and read the sensor for ``sense_cycles``; the filtered wrench at the end.
@@ -419,7 +436,7 @@ class Cell:
             if c.rest_skip and self._at_rest():
                 self._idle_cycles(c.sense_cycles - k)
                 break
-            self._cycle(self._normal_velocity(self.raw[2]), 0.0)
+            self._cycle(self._normal_velocity(self.raw[2]), self._yaw_compliance())
         sig = self.signal.copy()
         return SenseResult(sig, bool(sig[2] < self.control.contact_lost))
 
@@ -458,7 +475,7 @@ class Cell:
                 if abs(rel[k]) > lim:
                     v[k] = 0.0
             wz = w if abs(self.yaw_cmd + w * self.dt) <= alim else 0.0
-            sig = self._cycle(v + self._normal_velocity(self.raw[2]), wz)
+            sig = self._cycle(v + self._normal_velocity(self.raw[2]), wz + self._yaw_compliance())
             if sig[2] > c.contact_lost:
                 self.contact = False
                 return MoveResult(n, False, 0.0, "contact lost")

@@ -144,6 +144,10 @@ class Scene:
         Several contact points per convex pair (MuJoCo's multi-CCD). None: on for the square
         and the triangle, off for the cylinder, whose flat face meets many rim boxes at once
         (one point per box is 3.5 times faster and the rim still carries the peg).
+    edge_break : float
+        The 45-degree chamfer that breaks the peg's bottom edge (m; an estimate: a turned or
+        sanded wooden peg has no sharp edge, and 0.5 mm is the usual "break all edges"). The
+        holes stay chamferless (Sect. 5.3). 0 gives a sharp-edged peg.
     """
 
     peg: str = "cylinder"
@@ -158,6 +162,7 @@ class Scene:
     control_hz: float = 140.0
     contact_timeconst: float = 0.005
     multiccd: bool | None = None
+    edge_break: float = 0.0005
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
@@ -189,6 +194,8 @@ class Scene:
         if self.timestep > 0.004:
             raise ValueError(f"timestep {self.timestep} s is too long for these stiff contacts "
                              "(the run would go unstable); use at most 4 ms")
+        if not 0.0 <= self.edge_break <= 0.002:
+            raise ValueError(f"edge_break must lie in [0, 2] mm, got {self.edge_break} m")
         if self.contact_timeconst < 2 * self.timestep:
             raise ValueError(f"contact_timeconst {self.contact_timeconst} must be at least "
                              f"twice the timestep ({self.timestep}) for a stable contact")
@@ -229,6 +236,8 @@ def _quat_z(angle: float) -> list[float]:
 GRASP_STIFFNESS = 50.0
 GRASP_DAMPING = 0.3
 GRASP_ARMATURE = 5e-4
+#: sides of the cylinder's broken-edge mesh
+EDGE_SEGMENTS = 64
 
 
 def _add_peg(gripper, scene: Scene, spec: mujoco.MjSpec) -> None:
@@ -243,10 +252,28 @@ def _add_peg(gripper, scene: Scene, spec: mujoco.MjSpec) -> None:
         peg.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=axis,
                       stiffness=GRASP_STIFFNESS, damping=GRASP_DAMPING,
                       armature=GRASP_ARMATURE)
+    e = scene.edge_break
+    tip = _PEG_TOP + _PEG_LENGTH - pivot
     if ps.shape == "cylinder":
         half_width = ps.peg_size / 2
+        body_len = _PEG_LENGTH - e
         peg.add_geom(name="peg", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                     size=[ps.peg_size / 2, _PEG_LENGTH / 2, 0], pos=[0, 0, z_mid], **common)
+                     size=[ps.peg_size / 2, body_len / 2, 0],
+                     pos=[0, 0, tip - e - body_len / 2], **common)
+        if e > 0:
+            # The broken edge: a convex mesh as long as the peg, its bottom ring moved in by
+            # e (a 45-degree chamfer), inside the cylinder above the chamfer. It is tall so
+            # that the convex collider's normal on the thin surface layer stays vertical
+            # (a flat frustum alone is pushed sideways through that layer).
+            t = 2 * np.pi * np.arange(EDGE_SEGMENTS) / EDGE_SEGMENTS
+            ring = np.column_stack([np.cos(t), np.sin(t)])
+            r = ps.peg_size / 2
+            verts = ([[*(r * c), -_PEG_LENGTH / 2] for c in ring]
+                     + [[*(r * c), _PEG_LENGTH / 2 - e] for c in ring]
+                     + [[*((r - e) * c), _PEG_LENGTH / 2] for c in ring])
+            spec.add_mesh(name="cylinder_edge", uservert=np.ravel(verts).tolist())
+            peg.add_geom(name="peg_edge", type=mujoco.mjtGeom.mjGEOM_MESH,
+                         meshname="cylinder_edge", pos=[0, 0, z_mid], **common)
     else:
         # Square and triangle: convex prisms (mesh). At the task pose the tool frame is the
         # hole frame turned half a turn about y (x_tool = -x_hole, y_tool = y_hole); both
@@ -254,7 +281,12 @@ def _add_peg(gripper, scene: Scene, spec: mujoco.MjSpec) -> None:
         # box-box collider flickers between one and four points on these flat contacts.)
         outline = hole_polygon(ps.shape, ps.peg_size)
         half_width = float(np.max(np.abs(outline[:, 0])))
-        verts = [[x, y, z] for z in (-_PEG_LENGTH / 2, _PEG_LENGTH / 2) for x, y in outline]
+        lo, hi = -_PEG_LENGTH / 2, _PEG_LENGTH / 2
+        verts = [[x, y, z] for z in (lo, hi - e) for x, y in outline]
+        if e > 0:
+            # the broken edge: the outline moved in by e at the bottom face
+            inset = ps.peg_size - (2 * math.sqrt(3) if ps.shape == "triangle" else 2.0) * e
+            verts += [[x, y, hi] for x, y in hole_polygon(ps.shape, inset)]
         spec.add_mesh(name=f"{ps.shape}_prism", uservert=np.ravel(verts).tolist())
         peg.add_geom(name="peg", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{ps.shape}_prism",
                      pos=[0, 0, z_mid], **common)
