@@ -26,7 +26,7 @@ import pandas as pd
 import replica.figures
 from replica import claims, plotting
 from replica.experiments import ch5, ch5_cell
-from replica.zebra import KGF, ControlParams, render
+from replica.zebra import KGF, ControlParams, Scene, render
 
 run = replica.figures.begin("ch05_architecture", mode=mode, seed=seed,
                             params={"cell": ch5_cell.scale(mode).__dict__})
@@ -49,6 +49,12 @@ for text in [
     "Compliant motion: one step is 1 mm (or 1 degree) in 70 cycles; the normal force loop "
     "(1 mm/s per N) runs on the unfiltered sample of each cycle; guarded moves at 5 mm/s. The "
     "thesis gives the thresholds, set point and cycle counts, not these.",
+    "Damping control (Fig. 5.11) with low tangential gains: 0.4 mm/s per N along the surface "
+    "and 0.6 rad/s per N m about the hole axis, the largest that keep sliding friction from "
+    "holding a step back by more than about a tenth; they act during the motions, pauses and "
+    "sensing, not during guarded moves. The thesis says only 'low values'.",
+    "The pegs' bottom edges are broken by a 0.5 mm, 45-degree chamfer (an estimate: wooden "
+    "pegs have no sharp edges); the holes are chamferless, as in the thesis.",
     "Torques are about the sensor's origin, 114 mm above the peg tip, in tool axes (z along "
     "the peg, away from the flange), so pressing down reads Fz < 0 as in the thesis.",
 ]:
@@ -164,6 +170,32 @@ ax.set_ylabel("Fz (kgf)")
 ax.legend(ncol=4, fontsize=8)
 replica.figures.save(fig, "ch5.2-filters")
 filters.round(4)
+
+# %% [markdown]
+# ## How far off the hole the peg is still caught
+#
+# With a sharp-edged peg held by a stiff position controller, the simulated peg enters only
+# within the nominal clearance of the hole's axis (0.075 mm for the cylinder; the tests measure
+# it), and a random walk of 1 mm steps seldom comes that close: 3-10% of random 20 s trials
+# succeed, against the 38% of the thesis's early, nearly random trials. The real cell caught the
+# peg from further off. Two mechanisms of the real robot are in the model, each an estimate:
+# the pegs' broken edges, and the low but not zero tangential gains of the damping controller
+# (Fig. 5.11; the thesis's Appendix A.5 also notes that the arm's drive trains flex). On the
+# broken edge the held normal force pushes the peg sideways, the damping control yields, and
+# the peg slides in from up to the clearance plus the edge break (0.575 mm for the cylinder).
+# Beyond the thesis, the random policy's success over a grid of the two estimates shows how
+# much the results below hang on them; the model's values are the largest gain that keeps the
+# control a position control (see the assumptions) and a usual edge break.
+
+# %%
+capture = ch5_cell.capture_sensitivity(mode, seed)
+replica.figures.save(capture, "ch5.3-capture")
+fig = plotting.capture_sensitivity(capture, thesis_pct=38,
+                                   chosen=(Scene().edge_break, control.tangential_gain),
+                                   title="cylinder: random insertions within 20 s")
+replica.figures.save(fig, "ch5.3-capture")
+plt.close(fig)
+capture.round(1)
 
 # %% [markdown]
 # ## The simulated cell (Figs. 5.12, 5.13, 5.18, 5.21, 5.27, A.1)

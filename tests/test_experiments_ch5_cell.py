@@ -43,3 +43,16 @@ def test_spectra_and_eq_table(insertion):
     eq = ch5_cell.eq_5_1_table().set_index("coefficient")
     assert eq.loc["a1", "designed_4dp"] == -1.7473 and eq.loc["b1", "designed_4dp"] == 0.0143
     assert abs(insertion[0].Fz[insertion[0].phase == "sense*"].mean() / KGF + 0.15) < 0.02
+
+
+def test_capture_sensitivity_covers_the_grid():
+    table = ch5_cell.capture_sensitivity("smoke", workers=1)
+    assert len(table) == len(ch5_cell.CAPTURE_EDGES) * len(ch5_cell.CAPTURE_GAINS)
+    assert set(table.edge_break) == set(ch5_cell.CAPTURE_EDGES)
+    assert set(table.tangential_gain) == set(ch5_cell.CAPTURE_GAINS)
+    assert (table.trials == ch5_cell.scale("smoke").capture_trials).all()
+    assert table.success_pct.between(0, 100).all()
+    # a successful trial ends by the timeout's cycle at the latest
+    assert (table.median_time_s.dropna() < 20.0 + 2.0).all()
+    with pytest.raises(ValueError, match="workers"):
+        ch5_cell.capture_sensitivity("smoke", workers=0)

@@ -23,7 +23,7 @@ ARTIFACTS = {"ch03": ["fig3.2.png", "fig3.3.png", "tab3.1.csv", "tab3.1.png", "s
              + [f"tab4.{k}.csv" for k in range(1, 16)] + ["ch4.3-rates.csv", "ch4.5-plans.csv"]
              + ["ch4.4-detection.csv", "ch4.4-unknown.csv", "ch4.4-seeds.csv"],
              "ch05": ["eq5.1.csv", "fig5.5.png", "fig5.6.png", "fig5.7.png", "figA.1.png",
-                      "ch5.2-correlations.csv"]}
+                      "ch5.2-correlations.csv", "ch5.3-capture.csv", "ch5.3-capture.png"]}
 
 #: Pictures of the simulated cell, written where offscreen rendering works.
 RENDERS = {"ch05": ["fig5.12.png", "fig5.13.png", "fig5.18.png", "fig5.21.png", "fig5.27.png"]}

@@ -469,3 +469,28 @@ def policy_map(pm, title=None) -> plt.Figure:
     if title:
         ax.set_title(title, fontsize=10)
     return fig
+
+
+def capture_sensitivity(table, thesis_pct=None, chosen=None, title=None) -> plt.Figure:
+    """Random-policy success of the cylinder against the tangential damping gain, one line per
+    edge break (``table`` from ``ch5_cell.capture_sensitivity``); ``thesis_pct`` draws the
+    thesis's early success rate, ``chosen`` marks the model's (edge break, gain)."""
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for edge, g in table.groupby("edge_break"):
+        ax.plot(g.tangential_gain * 1e3, g.success_pct, "-o", ms=4,
+                label=f"edge break {edge * 1e3:.2f} mm")
+    if thesis_pct is not None:
+        ax.axhline(thesis_pct, color="tab:red", lw=1.5, alpha=0.7,
+                   label="thesis, first 500 trials")
+    if chosen is not None:
+        sel = table[np.isclose(table.edge_break, chosen[0])
+                    & np.isclose(table.tangential_gain, chosen[1])]
+        ax.plot(sel.tangential_gain * 1e3, sel.success_pct, "s", ms=10, mfc="none",
+                color="k", label="the model's values")
+    ax.set_xlabel("tangential damping gain (mm/s per N)")
+    ax.set_ylabel("random insertions within 20 s (%)")
+    ax.set_ylim(0, 100)
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return fig

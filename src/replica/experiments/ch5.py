@@ -93,8 +93,8 @@ class Scale:
     with the square's SOM learns for 4,000 trials (its claim compares it with the triangle's
     own run at the same count), the long-timeout evaluations run 100 trials per controller up
     to 210 s (thesis 1,000) and 300 for the cylinder up to 60 s, and the transfer tests 300.
-    Failed trials cost their whole timeout, and few random trials succeed in the simulation, so
-    these counts set the run time."""
+    Failed trials cost their whole timeout, so these counts and the success rates set the run
+    time."""
 
     som_vectors: int = 70_000           # torque vectors per SOM (thesis: about 70,000)
     som_trial_timeout: float = 20.0     # the random trials that record them (s)
@@ -146,9 +146,11 @@ def scale(mode: str) -> Scale:
 # ---------------------------------------------------------------------------- cache
 @functools.lru_cache(maxsize=1)
 def _source_hash() -> str:
+    """A key of the code the cached results depend on (the model's README is left out)."""
     here = Path(__file__).resolve().parents[1]
     files = [here / "agent.py", here / "som.py", here / "_som_kernels.py", here / "qlearning.py",
-             *sorted((here / "zebra").glob("*.py")), *sorted((here / "zebra" / "assets").glob("*"))]
+             *sorted((here / "zebra").glob("*.py")),
+             *(f for f in sorted((here / "zebra" / "assets").glob("*")) if f.suffix != ".md")]
     h = hashlib.sha256()
     for f in files:
         if f.is_file():

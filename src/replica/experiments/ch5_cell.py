@@ -22,7 +22,8 @@ from . import pick_scale
 
 __all__ = ["Scale", "SCALES", "scale", "towards_hole_policy", "typical_insertion",
            "contact_correlations", "correlation_survey", "spectra", "eq_5_1_table",
-           "filter_comparison", "kinematic_frames", "render_views", "CHANNELS"]
+           "filter_comparison", "kinematic_frames", "render_views", "capture_sensitivity",
+           "CHANNELS", "CAPTURE_EDGES", "CAPTURE_GAINS"]
 
 CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 
@@ -32,11 +33,17 @@ class Scale:
     survey_trials: int      # random-start insertions for the correlation survey
     survey_timeout: float   # seconds per survey trial
     render_size: tuple[int, int]
+    capture_trials: int     # random trials per (edge break, damping gain) of capture_sensitivity
 
 
-SCALES = {"smoke": Scale(2, 8.0, (320, 240)),
-          "quick": Scale(6, 12.0, (480, 360)),
-          "full": Scale(40, 20.0, (960, 720))}
+SCALES = {"smoke": Scale(2, 8.0, (320, 240), 2),
+          "quick": Scale(6, 12.0, (480, 360), 6),
+          "full": Scale(40, 20.0, (960, 720), 60)}
+
+#: the grid of :func:`capture_sensitivity`: the peg's edge break (m) and the tangential damping
+#: gain (m/s per N)
+CAPTURE_EDGES = (0.0, 0.00025, 0.0005)
+CAPTURE_GAINS = (0.0, 1e-4, 4e-4, 1e-3)
 
 
 def scale(mode: str) -> Scale:
@@ -124,6 +131,52 @@ def correlation_survey(mode: str, seed: int = 0) -> pd.DataFrame:
             rows.append({"peg": peg, "trial": k, "success": info["success"],
                          "time": info["time"], **c})
     return pd.DataFrame(rows)
+
+
+def _capture_task(edge, gain, trials, timeout, seed):
+    from ..zebra import ControlParams
+    env = PegInHoleEnv(Scene(peg="cylinder", edge_break=edge),
+                       ControlParams(tangential_gain=gain), timeout=timeout, seed=seed)
+    rng = np.random.default_rng([seed, round(edge * 1e6), round(gain * 1e7)])
+    rows = []
+    for k in range(trials):
+        _, info = env.reset(seed=seed * 10_000 + k)
+        done = info["success"]
+        while not done:
+            _, _, term, trunc, info = env.step(int(rng.integers(env.n_actions)))
+            done = term or trunc
+        rows.append({"edge_break": edge, "tangential_gain": gain, "trial": k,
+                     "success": bool(info["success"]), "time": info["time"]})
+    return rows
+
+
+def capture_sensitivity(mode: str, seed: int = 0, timeout: float = 20.0,
+                        workers: int = 2) -> pd.DataFrame:
+    """How often a random policy inserts the cylinder within ``timeout`` (s), over the grid
+    of the peg's edge break and the tangential damping gain (:data:`CAPTURE_EDGES` x
+    :data:`CAPTURE_GAINS`), the two estimates that set how far off the hole the simulated peg
+    is still caught. One row per configuration: trials, successes (%) and the median time of
+    the successful trials (s). The same trial starts serve every configuration."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    if workers < 1:
+        raise ValueError(f"workers must be at least 1, got {workers}")
+    sc = scale(mode)
+    grid = [(e, g) for e in CAPTURE_EDGES for g in CAPTURE_GAINS]
+    args = [(e, g, sc.capture_trials, timeout, seed) for e, g in grid]
+    if workers == 1:
+        parts = [_capture_task(*a) for a in args]
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            parts = list(ex.map(_capture_task, *zip(*args)))
+    df = pd.DataFrame([r for p in parts for r in p])
+    return (df.groupby(["edge_break", "tangential_gain"])
+              .apply(lambda g: pd.Series({"trials": len(g),
+                                          "success_pct": 100 * g.success.mean(),
+                                          "median_time_s": g.time[g.success].median()}),
+                     include_groups=False)
+              .reset_index()
+              .astype({"trials": int}))
 
 
 def spectra(df: pd.DataFrame, channel: str = "Fz", fs: float = 140.0) -> pd.DataFrame:

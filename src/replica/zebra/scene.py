@@ -14,6 +14,9 @@ side of each edge line leaves exactly the polygon open. The round hole is a regu
 nominal clearance of 0.075 mm, so entry along a corner direction is 23% looser than along a
 face normal). Meshes cannot make a hole: MuJoCo collides with their convex
 hull.
+
+The holes are chamferless (Sect. 5.3); the pegs' bottom edges are broken by a 45-degree
+chamfer of ``Scene.edge_break`` (0.5 mm, an estimate for wooden pegs).
 """
 
 from __future__ import annotations
