@@ -39,7 +39,9 @@ def test_filters_reduce_the_noise_and_the_butterworth_delay_is_its_group_delay(i
 def test_spectra_and_eq_table(insertion):
     psd = ch5_cell.spectra(insertion[0])
     high = psd.freq > 20
-    assert psd.filtered[high].sum() < 1e-2 * psd.raw[high].sum()
+    # 4 Hz, second order: 28 dB down at 20 Hz; the Welch estimate of a 3-step record floors at
+    # about 1% (the window's leakage from the force's slow changes)
+    assert psd.filtered[high].sum() < 2e-2 * psd.raw[high].sum()
     eq = ch5_cell.eq_5_1_table().set_index("coefficient")
     assert eq.loc["a1", "designed_4dp"] == -1.7473 and eq.loc["b1", "designed_4dp"] == 0.0143
     assert abs(insertion[0].Fz[insertion[0].phase == "sense*"].mean() / KGF + 0.15) < 0.02
