@@ -365,24 +365,63 @@ print(f"visited states: {(pm.visits > 0).sum()} of {len(pm)}")
 # %% [markdown]
 # ### The claims
 #
-# The simulated cell inserts a peg only when its path passes within about the nominal
-# clearance of the hole's centre (0.075 mm for the cylinder, measured by the tests: the peg
-# enters up to 0.085 mm off-centre and slides over the hole 0.1 mm off its centre line
-# without falling in). With steps of 1 mm along 8 directions, a random walk seldom comes
-# that close, and each trial offers few chances. The real cell caught the peg far more
-# often: 38% of the cylinder's early, nearly random trials succeeded within 20 s, against a
-# few per cent here. Compliance of the real arm and gripper, and the wooden pegs' edges,
-# presumably made the capture region several times the clearance. The simulation has no such
-# mechanism (a 0.5 mm bevel on the peg, tried as a test, lets it dip in and then jam). With so
-# few successes the learner has almost no reward to learn from, and the learnt controllers
-# stay near the random ones. The claims below are recorded as the simulation gives them.
+# The broken edge and the damping control (see "How far off the hole the peg is still
+# caught") make the simulated peg enter from up to about the clearance plus the edge break,
+# and random trials succeed about as often as the thesis's early trials did. What the learner
+# makes of it is in the table below: the success of each learning run at its start and its
+# end, beside the random controller's (learning off) within the same time.
 
 # %%
-capture = ("the simulated peg enters only within about the nominal clearance of the hole "
-           "axis, so random trials seldom succeed and learning gets little reward (see the "
-           "text above the claims)")
-WHY5 = {k: capture for k in values if k.startswith("c5.3") and not k.endswith(("states",
-                                                                                  "qtable"))}
+def _rate(log, within=None, first=None, last=None):
+    ok = log.success.to_numpy(dtype=bool) & (log.time.to_numpy() <= (within or np.inf))
+    return 100 * (ok[:first] if first else ok[-last:] if last else ok).mean()
+
+
+rows = []
+for name, peg_random, rated in (("cylinder", "cyl_random_long", sc5.cyl_timeout),
+                                ("square", "sq_random_long", sc5.poly_timeout),
+                                ("triangle", "tri_random_long", sc5.poly_timeout),
+                                ("triangle_square_som", "tri_random_long", sc5.poly_timeout)):
+    log = logs[f"learn_{name}"]
+    rows.append({"run": name, "rated within (s)": rated,
+                 "random (%)": _rate(logs[f"eval_{peg_random}"], within=rated),
+                 "learning, first 500 (%)": _rate(log, within=rated, first=500),
+                 "learning, last 500 (%)": _rate(log, within=rated, last=500)})
+comparison = pd.DataFrame(rows)
+replica.figures.save(comparison, "ch5.3-learning-vs-random")
+comparison.round(1)
+
+# %% [markdown]
+# Learning does not raise the success rate above the random controller's in the simulation, for
+# any peg: the rates at the end of the runs are those at their start, while the temperature
+# has fallen to Tmin within the first 700 trials, so the late trials follow the learnt values.
+# The thesis's robot went from 38% to 93% on the cylinder. The replica does not show the cause.
+# Two candidates, neither tested here: for the cylinder, the model's rim torque has no
+# determined direction (a flat face resting on a crescent leaves the load's spread open, see
+# the cell's tests), so the SOM winner says little about the hole's side, and the location
+# region, counted from a start up to 3 mm off in any direction, says nothing on its own; for
+# the square and the triangle the rim torque does point towards the hole, but the rotation
+# error must be undone as well, and the learnt values do not find a way within 30 s. A real
+# peg in a real gripper tilts over the hole's edge and shows it in its torques, which the
+# stiff grasp of the model (50 N m/rad) barely allows. So the claims on random trials can be
+# compared with the thesis, and those that need learning deviate.
+
+# %%
+learning = ("learning does not improve on the random controller in the simulation; the "
+            "cause is not established (see the text above the claims)")
+random_like = ("the random-like phase: here the simulated cell's capture (broken edge and "
+               "damping control, both estimates) sets the rate")
+WHY5 = {k: learning for k in values if k.startswith("c5.3") and not k.endswith(
+    ("states", "qtable"))}
+WHY5.update({k: random_like for k in ("c5.3-cyl-success-first500", "c5.3-sq-random-20s",
+                                      "c5.3-sq-random-210s")})
+WHY5["c5.3-cyl-rotated-before"] = ("the learnt controller is about as good as a random one "
+                                   "here, and so is it on the rotated hole")
+WHY5["c5.3-order-tri-random-easier"] = ("compares random with random and learnt with learnt "
+                                        "controllers; the learnt ones are no better than "
+                                        "random here")
+WHY5["c5.3-order-transfer"] = ("both triangle runs stay at the random rate, so the "
+                               "comparison is between two nearly random controllers")
 notes = {"c5.3-cyl-states": "24 units x 9 regions", "c5.3-sq-states": "24 units x 27 regions",
          "c5.3-sq-qtable": "648 states x 10 actions"}
 for cid, value in values.items():
