@@ -392,34 +392,37 @@ replica.figures.save(comparison, "ch5.3-learning-vs-random")
 comparison.round(1)
 
 # %% [markdown]
-# Learning does not raise the success rate above the random controller's in the simulation, for
-# any peg: the rates at the end of the runs are those at their start, while the temperature
-# has fallen to Tmin within the first 700 trials, so the late trials follow the learnt values.
-# The thesis's robot went from 38% to 93% on the cylinder. The replica does not show the cause.
-# Two candidates, neither tested here: for the cylinder, the model's rim torque has no
-# determined direction (a flat face resting on a crescent leaves the load's spread open, see
-# the cell's tests), so the SOM winner says little about the hole's side, and the location
-# region, counted from a start up to 3 mm off in any direction, says nothing on its own; for
-# the square and the triangle the rim torque does point towards the hole, but the rotation
-# error must be undone as well, and the learnt values do not find a way within 30 s. A real
-# peg in a real gripper tilts over the hole's edge and shows it in its torques, which the
-# stiff grasp of the model (50 N m/rad) barely allows. So the claims on random trials can be
-# compared with the thesis, and those that need learning deviate.
+# Learning works for the cylinder and not for the square and the triangle. The cylinder's
+# learner rises well above the random controller, though not to the thesis's 93% within its
+# 4,000 trials. The square's and the triangle's runs end where they started, at the random
+# rate, while the temperature has fallen to Tmin within the first 700 trials, so their late
+# trials follow the learnt values. The replica does not establish why; a candidate, not tested
+# here: besides the position, the rotation error (up to 8.5 degrees) must be undone, and the
+# model catches a turned peg only within about 1-2 degrees (a test turns the square in from 1
+# degree); the location's angle segment counts rotation from an unknown start, and the
+# learnt values find no way into that narrow window within 30 s. A real peg in a real gripper
+# tilts over the hole's edge and shows more in its torques than the stiff grasp of the model
+# (50 N m/rad) allows. So the claims on random trials and on the cylinder can be set beside
+# the thesis, and those on learning the square and the triangle deviate.
 
 # %%
-learning = ("learning does not improve on the random controller in the simulation; the "
-            "cause is not established (see the text above the claims)")
+poly = ("learning does not improve on the random controller for the square and the triangle "
+        "in the simulation; the cause is not established (see the text above the claims)")
+cyl = ("the simulated cylinder learns more slowly than the real one and ends below it (see the "
+       "learning table above); the cell's capture (broken edge, damping control) is an "
+       "estimate")
 random_like = ("the random-like phase: here the simulated cell's capture (broken edge and "
                "damping control, both estimates) sets the rate")
-WHY5 = {k: learning for k in values if k.startswith("c5.3") and not k.endswith(
-    ("states", "qtable"))}
+WHY5 = {k: (cyl if k.startswith("c5.3-cyl") else poly) for k in values
+        if k.startswith("c5.3") and not k.endswith(("states", "qtable"))}
 WHY5.update({k: random_like for k in ("c5.3-cyl-success-first500", "c5.3-sq-random-20s",
                                       "c5.3-sq-random-210s")})
-WHY5["c5.3-cyl-rotated-before"] = ("the learnt controller is about as good as a random one "
-                                   "here, and so is it on the rotated hole")
+WHY5["c5.3-order-cyl-learned-faster"] = ("needs the learnt curve above the random one at "
+                                         "every time and the random one at 80% or more by "
+                                         "the long timeout")
 WHY5["c5.3-order-tri-random-easier"] = ("compares random with random and learnt with learnt "
-                                        "controllers; the learnt ones are no better than "
-                                        "random here")
+                                        "controllers; for these pegs the learnt ones are no "
+                                        "better than random here")
 WHY5["c5.3-order-transfer"] = ("both triangle runs stay at the random rate, so the "
                                "comparison is between two nearly random controllers")
 notes = {"c5.3-cyl-states": "24 units x 9 regions", "c5.3-sq-states": "24 units x 27 regions",
