@@ -417,9 +417,18 @@ WHY5 = {k: (cyl if k.startswith("c5.3-cyl") else poly) for k in values
         if k.startswith("c5.3") and not k.endswith(("states", "qtable"))}
 WHY5.update({k: random_like for k in ("c5.3-cyl-success-first500", "c5.3-sq-random-20s",
                                       "c5.3-sq-random-210s")})
-WHY5["c5.3-order-cyl-learned-faster"] = ("needs the learnt curve above the random one at "
-                                         "every time and the random one at 80% or more by "
-                                         "the long timeout")
+f520 = ch5.figure_5_20(mode, seed)
+r_end = 100 * f520[f520.controller == "random"].probability.iloc[-1]
+WHY5["c5.3-order-cyl-learned-faster"] = (
+    f"the learnt curve lies above the random one, but the random one reaches {r_end:.0f}% by "
+    f"{sc5.cyl_long_timeout:.0f} s (this mode's cut of the thesis's longer timeout), short of "
+    "the 80% that 'nearly all' is checked against")
+rotated = ("only the force sensor turns with the gripper, so the torques arrive turned against "
+           "the base frame in which the policy learnt its moves; it does worse than the random "
+           "controller before retraining, and 500 trials do not relearn it")
+WHY5["c5.3-cyl-rotated-before"] = rotated
+WHY5["c5.3-cyl-rotated-500"] = rotated
+WHY5.pop("c5.3-cyl-other-location")
 WHY5["c5.3-order-tri-random-easier"] = ("compares random with random and learnt with learnt "
                                         "controllers; for these pegs the learnt ones are no "
                                         "better than random here")
