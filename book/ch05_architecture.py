@@ -372,11 +372,6 @@ print(f"visited states: {(pm.visits > 0).sum()} of {len(pm)}")
 # end, beside the random controller's (learning off) within the same time.
 
 # %%
-def _rate(log, within=None, first=None, last=None):
-    ok = log.success.to_numpy(dtype=bool) & (log.time.to_numpy() <= (within or np.inf))
-    return 100 * (ok[:first] if first else ok[-last:] if last else ok).mean()
-
-
 rows = []
 for name, peg_random, rated in (("cylinder", "cyl_random_long", sc5.cyl_timeout),
                                 ("square", "sq_random_long", sc5.poly_timeout),
@@ -384,9 +379,9 @@ for name, peg_random, rated in (("cylinder", "cyl_random_long", sc5.cyl_timeout)
                                 ("triangle_square_som", "tri_random_long", sc5.poly_timeout)):
     log = logs[f"learn_{name}"]
     rows.append({"run": name, "rated within (s)": rated,
-                 "random (%)": _rate(logs[f"eval_{peg_random}"], within=rated),
-                 "learning, first 500 (%)": _rate(log, within=rated, first=500),
-                 "learning, last 500 (%)": _rate(log, within=rated, last=500)})
+                 "random (%)": ch5.success_rate(logs[f"eval_{peg_random}"], within=rated),
+                 "learning, first 500 (%)": ch5.success_rate(log, within=rated, first=500),
+                 "learning, last 500 (%)": ch5.success_rate(log, within=rated, last=500)})
 comparison = pd.DataFrame(rows)
 replica.figures.save(comparison, "ch5.3-learning-vs-random")
 comparison.round(1)

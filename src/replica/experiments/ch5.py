@@ -68,7 +68,8 @@ from . import pick_scale
 __all__ = ["Scale", "SCALES", "scale", "SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_HOLE_YAW_DEG",
            "cache_dir", "tasks", "run_all", "som_data", "trained_som", "learning_run",
            "evaluation", "LearningRun", "SOMMap", "Transfer", "som_maps", "insertion_time",
-           "success_per_block", "success_vs_time", "policy_map", "figure_5_14", "figure_5_15",
+           "success_per_block", "success_rate", "success_vs_time", "policy_map", "figure_5_14",
+           "figure_5_15",
            "figure_5_16", "figure_5_17", "figure_5_19", "figure_5_20", "figure_5_22",
            "figure_5_23", "figure_5_24", "figure_5_25", "figure_5_26", "figure_5_28",
            "figure_5_29", "figure_5_30", "figure_5_31", "figure_5_32", "figure_5_33",
@@ -612,7 +613,9 @@ def success_vs_time(logs: dict, t_max: float, n_points: int = 211) -> pd.DataFra
     return pd.concat(rows, ignore_index=True)
 
 
-def _pct(log, within=None, last=None, first=None):
+def success_rate(log, within=None, last=None, first=None) -> float:
+    """Per cent of successful trials of a log, optionally only those within ``within``
+    seconds, among the ``first`` or the ``last`` trials."""
     ok = log["success"].to_numpy(dtype=bool)
     if within is not None:
         ok = ok & (log["time"].to_numpy() <= within)
@@ -681,9 +684,9 @@ def figure_5_19(mode: str, seed: int = 0) -> Transfer:
     then :attr:`Scale.cyl_retrain_trials` further learning trials on the turned hole."""
     retrain = _retrain_task(mode, seed, progress=True)
     blocks = success_per_block(retrain, block=min(100, len(retrain)))
-    return Transfer(_pct(evaluation("cyl_other", mode, seed)),
-                    _pct(evaluation("cyl_rotated", mode, seed)), retrain, blocks,
-                    _pct(retrain, last=min(100, len(retrain))))
+    return Transfer(success_rate(evaluation("cyl_other", mode, seed)),
+                    success_rate(evaluation("cyl_rotated", mode, seed)), retrain, blocks,
+                    success_rate(retrain, last=min(100, len(retrain))))
 
 
 def figure_5_20(mode: str, seed: int = 0) -> pd.DataFrame:
@@ -815,8 +818,8 @@ def claims(mode: str, seed: int = 0) -> dict:
     sq_n = min(500, len(trisq.log))
     return {
         "c5.3-cyl-states": cyl.perception.n_states,
-        "c5.3-cyl-success-first500": _pct(cyl.log, first=n500),
-        "c5.3-cyl-success-last500": _pct(cyl.log, last=n500),
+        "c5.3-cyl-success-first500": success_rate(cyl.log, first=n500),
+        "c5.3-cyl-success-last500": success_rate(cyl.log, last=n500),
         "c5.3-cyl-other-location": tr.other_location,
         "c5.3-cyl-rotated-before": tr.rotated_before,
         "c5.3-cyl-rotated-500": tr.retrain_last100,
@@ -825,17 +828,17 @@ def claims(mode: str, seed: int = 0) -> dict:
         "c5.3-order-cyl-learned-faster": bool(np.all(le >= r - 0.02) and r[-1] >= 0.8),
         "c5.3-sq-states": sq.perception.n_states,
         "c5.3-sq-qtable": int(sq.learner.Q_.size),
-        "c5.3-sq-random-20s": _pct(ev["sq_random_long"], within=20.0),
-        "c5.3-sq-learned-30s": _pct(sq.log, within=30.0, last=min(500, len(sq.log))),
-        "c5.3-sq-random-210s": _pct(ev["sq_random_long"], within=lt),
-        "c5.3-sq-learned-210s": _pct(ev["sq_learnt_long"], within=lt),
-        "c5.3-tri-learned": _pct(tri.log, last=tri_n),
+        "c5.3-sq-random-20s": success_rate(ev["sq_random_long"], within=20.0),
+        "c5.3-sq-learned-30s": success_rate(sq.log, within=30.0, last=min(500, len(sq.log))),
+        "c5.3-sq-random-210s": success_rate(ev["sq_random_long"], within=lt),
+        "c5.3-sq-learned-210s": success_rate(ev["sq_learnt_long"], within=lt),
+        "c5.3-tri-learned": success_rate(tri.log, last=tri_n),
         "c5.3-order-tri-random-easier": bool(
-            _pct(ev["tri_random_long"]) > _pct(ev["sq_random_long"])
-            and _pct(ev["tri_learnt_long"]) < _pct(ev["sq_learnt_long"])),
+            success_rate(ev["tri_random_long"]) > success_rate(ev["sq_random_long"])
+            and success_rate(ev["tri_learnt_long"]) < success_rate(ev["sq_learnt_long"])),
         # at equal numbers of trials: the last 500 of each run of len(trisq.log) trials
-        "c5.3-order-transfer": bool(_pct(trisq.log, last=sq_n)
-                                    >= _pct(tri.log.iloc[:len(trisq.log)], last=sq_n)),
+        "c5.3-order-transfer": bool(success_rate(trisq.log, last=sq_n)
+                                    >= success_rate(tri.log.iloc[:len(trisq.log)], last=sq_n)),
     }
 
 

@@ -157,7 +157,6 @@ class Cell:
         self.substeps = self.scene.substeps
         self._site_force = self.model.sensor("ft_force").adr[0]
         self._site_torque = self.model.sensor("ft_torque").adr[0]
-        self._peg = self.model.geom("peg").id
         self._peg_geoms = {i for i in range(self.model.ngeom)
                            if self.model.geom_bodyid[i] == self.model.body("peg").id}
         self._tool_site = self.model.site("tool").id
