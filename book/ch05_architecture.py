@@ -26,6 +26,7 @@ import pandas as pd
 import replica.figures
 from replica import claims, plotting
 from replica.experiments import ch5, ch5_cell
+from replica.experiments import ch5_diagnostics as diag
 from replica.zebra import KGF, ControlParams, Scene, render
 
 run = replica.figures.begin("ch05_architecture", mode=mode, seed=seed,
@@ -42,11 +43,13 @@ for text in [
     "Physics: MuJoCo 4.0.1, 1.79 ms step (4 per 140 Hz cycle), implicitfast, elliptic cones, "
     "the legacy collision pipeline; peg-platform contacts with solref 5 ms, margin 0, "
     "friction 0.35 (wood on resin, an estimate).",
-    "The gripper holds the peg with a rotational compliance of 50 N m/rad about the two axes "
-    "across it (an estimate); the arm's joint servos stand for the motor control board.",
+    "The gripper holds the peg with a rotational stiffness of 1 N m/rad about the two axes "
+    "across it: the torsion of two rubber-padded finger contacts (2 x 16/3 G a^3 with G = "
+    "0.4 MPa and a 6 mm contact radius gives 0.9 N m/rad), an estimate that takes the soft "
+    "axis for both; the arm's joint servos stand for the motor control board.",
     "Sensor noise: white, 0.6 LSB before the 10-bit converter (Fig. 5.6's spectrum is not "
     "printed); the torque resolution is assumed to be 15 g at 1 cm.",
-    "Compliant motion: one step is 1 mm (or 1 degree) in 70 cycles; the normal force loop "
+    "Compliant motion: one step is 1 mm (or 3 degrees) in 70 cycles; the normal force loop "
     "(1 mm/s per N) runs on the unfiltered sample of each cycle; guarded moves at 5 mm/s. The "
     "thesis gives the thresholds, set point and cycle counts, not these.",
     "Damping control (Fig. 5.11) with low tangential gains: 0.4 mm/s per N along the surface "
@@ -256,7 +259,18 @@ replica.figures.save(fig, "figA.1")
 sc5 = ch5.scale(mode)
 for text in [
     "Chapter 5 gives Tmax = 75 and no other schedule parameter: alpha0 = 0.5, tau = 300, "
-    "Tmin = 0.5 and beta = 0.992 per trial are chapter 3's (Sect. 3.5.3).",
+    "Tmin = 0.5 and beta = 0.992 per trial are chapter 3's (Sect. 3.5.3), and the learning "
+    "rate follows chapter 3's Eq. 3.16 per state-action pair (chapter 5 says Eq. 3.18 without "
+    "its parameters; QLearner(alpha_rule='trial') is that reading).",
+    "A trial cut off by its timeout ends the return (no bootstrap from its last state): the "
+    "thesis's reason for no discount is that the timeout bounds the reinforcement.",
+    "The SOM's input is the three torques standardised per channel (mean and standard "
+    "deviation of its training vectors, kept with the codebook); the thesis leaves the "
+    "scaling open, and raw torques let Mz, a tenth of Mx's and My's spread, barely move the "
+    "winner.",
+    "The rotation step is 3 degrees: two steps cross the edges of the thesis's angle segments "
+    "(+-4.67 degrees), and the yaws a trial can reach, e0 + 3k, come within 1.5 degrees of "
+    "zero from every start, inside the peg's capture window of about +-2 degrees.",
     "The SOM's vectors are the filtered (Mx, My, Mz) of every cycle of each sensing phase of "
     "random trials (20 s timeout), while the peg presses on the surface.",
     "Insertion time counts from the guarded move at the nominal goal to the end of the trial.",
@@ -363,6 +377,83 @@ plt.close("all")
 print(f"visited states: {(pm.visits > 0).sum()} of {len(pm)}")
 
 # %% [markdown]
+# ### Why it learns, or does not: what the state tells the learner
+#
+# The learner can only learn an action its state tells apart. For the square and the triangle
+# the correct action depends on two hidden facts: the direction towards the hole (one of 8
+# octants) and the sign of the yaw error. The table measures, from random trials, how much of
+# each is left uncertain given the SOM unit, given the unit and the location region (the
+# thesis's state), and how well a classifier over the raw filtered torques does (grouped
+# 5-fold cross-validation). Two cells are compared: the chapter's model, and the earlier one
+# with a stiff grasp (50 N m/rad), raw torques into the map and 1-degree rotation steps. Each
+# variant's map is fitted to its own samples with the thesis's recipe (shorter in quick mode).
+# Plug-in information estimates are biased upwards for sources with many values; compare rows
+# on the same data.
+
+# %%
+info = diag.information_table(mode, seed)
+replica.figures.save(info, "ch5.3-information")
+replica.figures.save(plotting.information_bars(info, "what the state tells about the correct "
+                                                     "action (random trials)"),
+                     "ch5.3-information")
+plt.close("all")
+info.pivot_table(index=["peg", "variant", "target"], columns="source",
+                 values=["I", "accuracy"]).round(2)
+
+# %%
+(info.groupby(["peg", "variant"])[["chance", "corr_Mz_yaw", "middle_segment",
+                                   "random_success"]].first().round(2))
+
+# %% [markdown]
+# The torques at rest: the peg put at a known offset and yaw error, brought down by the
+# guarded move and sensed once. With the stiff grasp the peg's face stays flat on the rim and
+# the torque about the hole axis (Mz) hardly depends on the yaw error once the peg is off the
+# axis; the numbers beside the points are the contacts MuJoCo reports.
+
+# %%
+maps = {peg: diag.torque_maps(peg, mode, seed) for peg in ("square", "triangle")}
+for peg, tm in maps.items():
+    replica.figures.save(plotting.torque_map(tm, f"{peg}: Mz at rest"),
+                         f"ch5.3-torque-map-{peg}")
+    replica.figures.save(tm, f"ch5.3-torque-map-{peg}")
+plt.close("all")
+
+# %% [markdown]
+# Controls (not thesis experiments): a policy that knows the true offset and yaw error shows
+# what the actions and the physics allow; the unchanged learner on a 27-state Markov state
+# (the octant towards the hole or "near", times the sign of the yaw error) shows what it
+# learns when its state tells the correct action. Beside every learning curve: how drained
+# its table is (updates per visited entry, untried actions).
+
+# %%
+oracle = diag.oracle_rates(mode, seed)
+replica.figures.save(oracle, "ch5.3-oracle")
+mk_log, mk_learner = diag.markov_run("square", mode, seed)
+mk_block = max(1, min(500, len(mk_log) // 3))
+markov = ch5.success_per_block(mk_log, block=mk_block, within=sc5.poly_timeout)
+replica.figures.save(markov, "ch5.3-markov-square")
+cover = []
+for name in ch5.LEARNING:
+    r = ch5.learning_run(name, mode, seed, progress=False)
+    cover.append({"run": name, "trials": len(r.log), "states": r.perception.n_states,
+                  **diag.table_coverage(r.learner)})
+cover.append({"run": "square, Markov state", "trials": len(mk_log),
+              "states": mk_learner.n_states, **diag.table_coverage(mk_learner)})
+coverage = pd.DataFrame(cover)
+replica.figures.save(coverage, "ch5.3-coverage")
+display(oracle.round(1), markov.round(1), coverage.round(2))
+
+# %% [markdown]
+# Does learning help the easy starts and the hard ones alike? Success by the start's yaw error
+# per block of the square's and the triangle's learning runs.
+
+# %%
+n_blk = max(1, sc5.sq_trials // 4)
+by_yaw = {name: diag.success_by_start(logs[f"learn_{name}"], "abs_yaw", [0, 1, 2, 3, 4, 8.5],
+                                      n_blk) for name in ("square", "triangle")}
+pd.concat(by_yaw, names=["run"]).round(1)
+
+# %% [markdown]
 # ### The claims
 #
 # The broken edge and the damping control (see "How far off the hole the peg is still
@@ -387,28 +478,36 @@ replica.figures.save(comparison, "ch5.3-learning-vs-random")
 comparison.round(1)
 
 # %% [markdown]
-# Learning works for the cylinder and not for the square and the triangle. The cylinder's
-# learner rises well above the random controller, though not to the thesis's 93% within its
-# 4,000 trials. The square's and the triangle's runs end where they started, at the random
-# rate, while the temperature has fallen to Tmin within the first 700 trials, so their late
-# trials follow the learnt values. The replica does not establish why; a candidate, not tested
-# here: besides the position, the rotation error (up to 8.5 degrees) must be undone, and the
-# model catches a turned peg only within about 1-2 degrees (a test turns the square in from 1
-# degree); the location's angle segment counts rotation from an unknown start, and the
-# learnt values find no way into that narrow window within 30 s. A real peg in a real gripper
-# tilts over the hole's edge and shows more in its torques than the stiff grasp of the model
-# (50 N m/rad) allows. So the claims on random trials and on the cylinder can be set beside
-# the thesis, and those on learning the square and the triangle deviate.
+# What the learner makes of it, measured above: the rows of "Why it learns" give, for each
+# peg, the share of the octant's and the yaw sign's uncertainty the thesis's state removes,
+# the controls give what the physics allows (the oracle policy) and what the learner does
+# with a Markov state, and the coverage table how far each table is from drained. The
+# explanations of the claims below quote those numbers.
 
 # %%
-poly = ("learning does not improve on the random controller for the square and the triangle "
-        "in the simulation; the cause is not established (see the text above the claims)")
+def _why_poly(peg):
+    rows = info[(info.peg == peg) & (info.variant == "model")
+                & (info.source == "unit x region")].set_index("target")
+    share = {t: rows.loc[t, "I"] / rows.loc[t, "H"] for t in rows.index}
+    mk = ch5.success_rate(mk_log, within=sc5.poly_timeout, last=min(300, len(mk_log)))
+    return (f"the thesis's state (unit x region) removes {share.get('octant', np.nan):.0%} of "
+            f"the uncertainty of the direction to the hole and "
+            f"{share.get('yaw_sign', np.nan):.0%} of the yaw sign's in random {peg} trials "
+            f"(plug-in estimates); the oracle policy inserts "
+            f"{oracle.set_index('peg').loc[peg, 'within 30 s (%)']:.0f}% within 30 s and "
+            f"the same learner on a Markov state ends at {mk:.0f}% (square), so the limit is "
+            "what the perceived state tells, not the actions, the physics or the learner "
+            "(see 'Why it learns')")
+
+
 cyl = ("the simulated cylinder learns more slowly than the real one and ends below it (see the "
        "learning table above); the cell's capture (broken edge, damping control) is an "
        "estimate")
 random_like = ("the random-like phase: here the simulated cell's capture (broken edge and "
                "damping control, both estimates) sets the rate")
-WHY5 = {k: (cyl if k.startswith("c5.3-cyl") else poly) for k in values
+WHY5 = {k: (cyl if k.startswith("c5.3-cyl")
+            else _why_poly("triangle" if "-tri-" in k or "transfer" in k else "square"))
+        for k in values
         if k.startswith("c5.3") and not k.endswith(("states", "qtable"))}
 WHY5.update({k: random_like for k in ("c5.3-cyl-success-first500", "c5.3-sq-random-20s",
                                       "c5.3-sq-random-210s")})
@@ -424,11 +523,22 @@ rotated = ("only the force sensor turns with the gripper, so the torques arrive 
 WHY5["c5.3-cyl-rotated-before"] = rotated
 WHY5["c5.3-cyl-rotated-500"] = rotated
 WHY5.pop("c5.3-cyl-other-location")
-WHY5["c5.3-order-tri-random-easier"] = ("compares random with random and learnt with learnt "
-                                        "controllers; for these pegs the learnt ones are no "
-                                        "better than random here")
-WHY5["c5.3-order-transfer"] = ("both triangle runs stay at the random rate, so the "
-                               "comparison is between two nearly random controllers")
+_ev = {n: ch5.success_rate(logs[f"eval_{n}"]) for n in ("sq_random_long", "sq_learnt_long",
+                                                        "tri_random_long", "tri_learnt_long")}
+WHY5["c5.3-order-tri-random-easier"] = (
+    "compares random with random and learnt with learnt controllers within "
+    f"{sc5.long_timeout:.0f} s: square {_ev['sq_random_long']:.0f}% / "
+    f"{_ev['sq_learnt_long']:.0f}%, triangle {_ev['tri_random_long']:.0f}% / "
+    f"{_ev['tri_learnt_long']:.0f}% (random / learnt); " + _why_poly("triangle"))
+_n_tr = len(logs["learn_triangle_square_som"])
+_last = min(500, _n_tr)
+WHY5["c5.3-order-transfer"] = (
+    f"over the last {_last} of {_n_tr} trials: "
+    f"{ch5.success_rate(logs['learn_triangle_square_som'], last=_last):.0f}% with the square's "
+    f"SOM against "
+    f"{ch5.success_rate(logs['learn_triangle'].iloc[:_n_tr], last=_last):.0f}% with the "
+    f"triangle's, and {ch5.success_rate(logs['eval_tri_random_long'], within=30):.0f}% for "
+    "the random controller within 30 s")
 notes = {"c5.3-cyl-states": "24 units x 9 regions", "c5.3-sq-states": "24 units x 27 regions",
          "c5.3-sq-qtable": "648 states x 10 actions"}
 for cid, value in values.items():

@@ -5,7 +5,8 @@ Each perception-action cycle of a trial (Sect. 5.3.1) goes through:
 1. *signal processing*: the filtered, weight-compensated wrench the cell reports at the end of
    its sensing phase (:mod:`replica.zebra.sensor`, Eq. 5.1);
 2. *feature extraction* (:class:`SOMFeatures`): the winner (Eq. 3.1) of a 6x4 hexagonal bubble
-   SOM over the three filtered torques (Mx, My, Mz) (Sect. 5.2.3);
+   SOM over the three filtered torques (Mx, My, Mz), optionally scaled per channel
+   (Sect. 5.2.3);
 3. *location features* (:class:`LocationRegions`): the accumulated-motion estimate of the
    position relative to the start, cut into 9 regions by thresholds at -2 and +2 mm in x and
    y, times 3 segments of the rotation over +-14 degrees for the square and the triangle
@@ -15,7 +16,7 @@ Each perception-action cycle of a trial (Sect. 5.3.1) goes through:
    square and the triangle);
 5. *state-action learning* (:class:`QLearner`): a look-up table of Q-values initialised to zero,
    updated by Eq. 3.13 with the action-penalty reward -1 and no discount, learning rate by
-   Eq. 3.16, Boltzmann choice (Eq. 3.17) at the temperature of Eq. 3.18 from Tmax = 75;
+   Eq. 3.16 (or Eq. 3.18 per trial), Boltzmann choice (Eq. 3.17) at the temperature of Eq. 3.18 from Tmax = 75;
 6. *control*: the compliant-motion primitives of :class:`replica.zebra.PegInHoleEnv` (8
    directions; plus 2 rotations for the square and the triangle).
 
@@ -73,17 +74,26 @@ def _check_positive(name, value, integer=False):
 # ---------------------------------------------------------------------------- features
 class SOMFeatures:
     """Feature extraction (Sect. 5.2.3): the winner unit of a trained SOM over the filtered
-    torques ``(Mx, My, Mz)``, Eq. 3.1 ``c = argmin_i |w_i - x|``.
+    torques ``(Mx, My, Mz)``, Eq. 3.1 ``c = argmin_i |w_i - z|``, with the torques scaled
+    first, ``z = (x - center) / scale``.
+
+    The thesis leaves the scaling of the map's inputs open. Unscaled, the Euclidean winner
+    weighs each torque by its spread; in the cell Mz spreads about a tenth as much as Mx and
+    My, so the map all but ignores it (the torque about the hole axis, the one that tells the
+    yaw error). The chapter's maps are trained on per-channel standardised torques and keep
+    the centre and scale with the codebook (:func:`replica.experiments.ch5.trained_som`).
 
     Parameters
     ----------
     som : replica.som.SOM
-        A trained map whose codebook has 3 columns (the torque space).
+        A trained map whose codebook has 3 columns (the scaled torque space).
+    center, scale : array-like (3,), optional
+        The scaling of the inputs (default 0 and 1: raw torques in N m).
     """
 
     n_inputs = 3
 
-    def __init__(self, som: SOM):
+    def __init__(self, som: SOM, center=None, scale=None):
         if not isinstance(som, SOM):
             raise TypeError(f"som must be a replica.som.SOM, got {type(som).__name__}")
         cb = getattr(som, "codebook_", None)
@@ -93,7 +103,15 @@ class SOMFeatures:
         if cb.ndim != 2 or cb.shape[1] != self.n_inputs:
             raise ValueError(f"som must map the {self.n_inputs} torques (Mx, My, Mz): its "
                              f"codebook has shape {cb.shape}, expected (n_units, 3)")
+        c = np.zeros(3) if center is None else np.asarray(center, dtype=float)
+        sc = np.ones(3) if scale is None else np.asarray(scale, dtype=float)
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise ValueError(f"center must be 3 finite numbers, got {center!r}")
+        if sc.shape != (3,) or not np.all(np.isfinite(sc)) or np.any(sc <= 0):
+            raise ValueError(f"scale must be 3 positive finite numbers, got {scale!r}")
         self.som = som
+        self.center = c
+        self.scale = sc
         self._cb = np.asarray(cb, dtype=float)
 
     @property
@@ -101,9 +119,16 @@ class SOMFeatures:
         """Number of feature values (the map's units)."""
         return self._cb.shape[0]
 
+    def transform(self, torques) -> np.ndarray:
+        """Torques (n, 3) or (3,) in the map's scaled space."""
+        return (np.asarray(torques, dtype=float) - self.center) / self.scale
+
     def __call__(self, torque) -> int:
         """The winner unit of one torque vector (3,)."""
-        d = self._cb - np.asarray(torque, dtype=float)
+        t = np.asarray(torque, dtype=float)
+        if t.shape != (3,):
+            raise ValueError(f"torque must be 3 numbers (Mx, My, Mz), got shape {t.shape}")
+        d = self._cb - (t - self.center) / self.scale
         return int(np.argmin(np.einsum("ij,ij->i", d, d)))
 
 
@@ -203,14 +228,16 @@ class Perception:
         return int(self.index(self.features(obs["torque"]), self.regions(obs["location"])))
 
 
-def perception_for(som: SOM, peg: str, frame_yaw_deg: float = 0.0) -> Perception:
+def perception_for(som: SOM, peg: str, frame_yaw_deg: float = 0.0, center=None,
+                   scale=None) -> Perception:
     """The thesis's perception for a peg: SOM winner x 9 regions (x 3 angle segments unless
-    the peg is the cylinder)."""
+    the peg is the cylinder); ``center`` and ``scale`` are the map's input scaling
+    (:class:`SOMFeatures`)."""
     if peg not in PEG_ACTIONS:
         raise ValueError(f"unknown peg {peg!r}; expected one of {sorted(PEG_ACTIONS)}")
     n_seg = 1 if peg == "cylinder" else 3
-    return Perception(SOMFeatures(som), LocationRegions(n_angle_segments=n_seg,
-                                                        frame_yaw_deg=frame_yaw_deg))
+    return Perception(SOMFeatures(som, center, scale),
+                      LocationRegions(n_angle_segments=n_seg, frame_yaw_deg=frame_yaw_deg))
 
 
 # ---------------------------------------------------------------------------- learning
@@ -221,10 +248,16 @@ class QLearner:
 
         Q(s, a) <- (1 - alpha) Q(s, a) + alpha (r + gamma max_v Q(s2, v))
 
-    with no bootstrap when the step ended the task (the hole was found); a trial cut off by its
-    timeout is *not* terminal, so its last step bootstraps. The learning rate is Eq. 3.16,
-    ``alpha = alpha0 tau / (tau + n(s, a))`` with ``n`` counting the updates of the pair (1 at
-    the first). The action is drawn with the Boltzmann probabilities of Eq. 3.17,
+    with no bootstrap when the step ended the task (the hole was found); whether a trial cut
+    off by its timeout is terminal is the runner's choice (:func:`run_trials`). The learning
+    rate follows ``alpha_rule``:
+
+    - ``"pair"``: Eq. 3.16, ``alpha = alpha0 tau / (tau + n(s, a))`` with ``n`` counting the
+      updates of the pair (1 at the first), chapter 3's rule;
+    - ``"trial"``: Eq. 3.18 applied to the rate, as chapter 5 says ("the temperature value, as
+      well as the learning rate, is updated in accordance to (3.18)"):
+      ``alpha(k) = alpha_min + (alpha0 - alpha_min) beta^k`` at trial ``k``, with the
+      temperature's ``beta``. The action is drawn with the Boltzmann probabilities of Eq. 3.17,
     ``p(a) ~ exp(Q(s, a) / T)``, at the temperature of trial ``k`` (Eq. 3.18, ``T(0) = Tmax``)::
 
         T(k) = Tmin + (Tmax - Tmin) beta^k
@@ -241,6 +274,10 @@ class QLearner:
         Discount (1: none, Sect. 5.2.4).
     t_max, t_min, beta : float
         Eq. 3.18.
+    alpha_rule : {"pair", "trial"}
+        The learning-rate schedule (see above).
+    alpha_min : float
+        The floor of the ``"trial"`` schedule (unused by ``"pair"``).
     reward : float
         The reward of every action (action penalty).
 
@@ -255,8 +292,14 @@ class QLearner:
 
     def __init__(self, n_states: int, n_actions: int, *, alpha0: float = _CH3.alpha0,
                  tau: float = _CH3.tau, gamma: float = 1.0, t_max: float = 75.0,
-                 t_min: float = _CH3.t_min, beta: float = _CH3.beta, reward: float = -1.0):
+                 t_min: float = _CH3.t_min, beta: float = _CH3.beta, reward: float = -1.0,
+                 alpha_rule: str = "pair", alpha_min: float = 0.05):
         _check_positive("n_states", n_states, integer=True)
+        if alpha_rule not in ("pair", "trial"):
+            raise ValueError(f"alpha_rule must be 'pair' (Eq. 3.16) or 'trial' (Eq. 3.18), "
+                             f"got {alpha_rule!r}")
+        if not (isinstance(alpha_min, Real) and 0 < alpha_min <= alpha0):
+            raise ValueError(f"alpha_min must lie in (0, alpha0 = {alpha0}], got {alpha_min!r}")
         _check_positive("n_actions", n_actions, integer=True)
         # QParams validates the ranges and names the argument
         QParams(alpha0=alpha0, tau=tau, gamma=gamma, t_max=t_max, t_min=t_min, beta=beta,
@@ -270,6 +313,8 @@ class QLearner:
         self.t_min = t_min
         self.beta = beta
         self.reward = reward
+        self.alpha_rule = alpha_rule
+        self.alpha_min = alpha_min
         self.reset()
 
     def reset(self) -> QLearner:
@@ -285,6 +330,13 @@ class QLearner:
         if k < 0:
             raise ValueError(f"trial must be >= 0, got {k}")
         return float(self.t_min + (self.t_max - self.t_min) * self.beta ** k)
+
+    def learning_rate(self, state: int, action: int) -> float:
+        """The rate of the next update of ``(state, action)`` (see ``alpha_rule``)."""
+        if self.alpha_rule == "trial":
+            return float(self.alpha_min
+                         + (self.alpha0 - self.alpha_min) * self.beta ** self.trials_)
+        return float(learning_rate(self.alpha0, self.tau, self.N_[state, action] + 1))
 
     def temperatures(self, n: int) -> np.ndarray:
         """Temperatures of trials 0..n-1 (Eq. 3.18)."""
@@ -305,9 +357,9 @@ class QLearner:
 
     def update(self, state: int, action: int, reward: float, next_state: int | None,
                terminal: bool) -> float:
-        """Eq. 3.13 with the rate of Eq. 3.16; returns the new Q(state, action)."""
+        """Eq. 3.13 with the rate of ``alpha_rule``; returns the new Q(state, action)."""
+        alpha = self.learning_rate(state, action)
         self.N_[state, action] += 1
-        alpha = float(learning_rate(self.alpha0, self.tau, self.N_[state, action]))
         target = reward
         if not terminal:
             if next_state is None:
@@ -479,7 +531,8 @@ def _typed(rows) -> pd.DataFrame:
 
 def run_trials(env, perception, policy, n_trials: int, *, seed=0, first_trial: int = 0,
                checkpoint_dir: str | os.PathLike | None = None, checkpoint_every: int = 100,
-               progress: bool = True, desc: str | None = None) -> pd.DataFrame:
+               progress: bool = True, desc: str | None = None,
+               timeout_terminal: bool = False) -> pd.DataFrame:
     """Run ``n_trials`` trials of the plan of Fig. 5.9 and return the trial log.
 
     ``perception`` maps an observation to a state (None for policies that need none, such as
@@ -489,7 +542,9 @@ def run_trials(env, perception, policy, n_trials: int, *, seed=0, first_trial: i
     Trial ``first_trial + i`` resets ``env`` with a seed and draws the policy's numbers from
     :func:`trial_streams` of ``(seed, first_trial + i)``. Each step reads the state of the
     observation, lets the policy act and learn (reward -1 per action; terminal when the hole
-    is found, not when the trial times out). With ``checkpoint_dir`` the policy's tables and
+    is found and, with ``timeout_terminal``, also when the trial times out: the thesis's
+    argument for no discount is that the timeout bounds the return, Sect. 5.2.4; without it
+    the last step of a timed-out trial bootstraps). With ``checkpoint_dir`` the policy's tables and
     the log are saved there every ``checkpoint_every`` trials and at the end; a later call
     with the same arguments resumes from the last checkpoint (or returns at once when the run
     is complete) and gives the same log as an uninterrupted run.
@@ -516,7 +571,7 @@ def run_trials(env, perception, policy, n_trials: int, *, seed=0, first_trial: i
             "n_actions": int(env.n_actions), "timeout": env.timeout,
             "scene": {k: (list(v) if isinstance(v, tuple) else v)
                       for k, v in env.scene.as_dict().items()},
-            "action_frame": env.action_frame}
+            "action_frame": env.action_frame, "timeout_terminal": bool(timeout_terminal)}
     folder = Path(checkpoint_dir) if checkpoint_dir is not None else None
     rows = _load_checkpoint(folder, policy, meta) if folder is not None else []
     bar = None
@@ -534,8 +589,9 @@ def run_trials(env, perception, policy, n_trials: int, *, seed=0, first_trial: i
                 s = None if perception is None else perception(obs)
                 a = policy.act(s, obs, env, rng)
                 obs, r, terminated, truncated, info = env.step(a)
-                s2 = None if (terminated or perception is None) else perception(obs)
-                policy.observe(s, a, r, s2, terminated)
+                end = terminated or (timeout_terminal and truncated)
+                s2 = None if (end or perception is None) else perception(obs)
+                policy.observe(s, a, r, s2, end)
                 done = terminated or truncated
             policy.end_trial()
             rows.append((k, float(info["start_offset"][0]), float(info["start_offset"][1]),

@@ -5,7 +5,8 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["som_grid", "class_densities_1d", "data_and_maps_2d", "thesis_vs_replica"]
+__all__ = ["som_grid", "class_densities_1d", "data_and_maps_2d", "thesis_vs_replica",
+           "torque_map", "information_bars"]
 
 CLASS_COLOURS = ("tab:blue", "tab:orange")
 
@@ -493,4 +494,56 @@ def capture_sensitivity(table, thesis_pct=None, chosen=None, title=None) -> plt.
     ax.legend(fontsize=8)
     if title:
         ax.set_title(title, fontsize=10)
+    return fig
+
+
+def torque_map(table, title=None) -> plt.Figure:
+    """Static torque maps (:func:`replica.experiments.ch5_diagnostics.torque_maps`): the
+    filtered Mz at rest against the yaw error, one line per offset radius, one panel per
+    grasp stiffness; the number of contacts MuJoCo reports is printed beside each point."""
+    grasps = sorted(table["grasp"].unique())
+    fig, axes = plt.subplots(1, len(grasps), figsize=(5.2 * len(grasps), 3.6), sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, g in zip(axes, grasps):
+        t = table[(table["grasp"] == g) & ~table["inserted"]]
+        for r, sub in t.groupby("r_mm"):
+            m = sub.groupby("yaw").agg(Mz=("Mz", "mean"), n=("n_contacts", "median"))
+            ax.plot(m.index, 1e3 * m["Mz"], "o-", ms=3, label=f"{r:.1f} mm")
+            for y, row in m.iterrows():
+                ax.annotate(f"{row['n']:.0f}", (y, 1e3 * row["Mz"]), fontsize=6,
+                            xytext=(2, 2), textcoords="offset points")
+        ax.axhline(0, color="0.7", lw=0.6)
+        ax.set(xlabel="yaw error (degrees)", title=f"grasp {g:g} N m/rad")
+        ax.legend(fontsize=7, title="offset", title_fontsize=7)
+    axes[0].set_ylabel("filtered Mz at rest (mN m)")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def information_bars(table, title=None) -> plt.Figure:
+    """What the state tells about the correct action
+    (:func:`replica.experiments.ch5_diagnostics.information_table`): the share of the
+    target's entropy the SOM unit and the unit x region remove, per peg and cell variant, for
+    the octant towards the hole and the sign of the yaw error."""
+    t = table[table["source"] != "raw torques"].copy()
+    t["share"] = t["I"] / t["H"]
+    targets = [x for x in ("octant", "yaw_sign") if x in set(t["target"])]
+    fig, axes = plt.subplots(1, len(targets), figsize=(5.5 * len(targets), 3.6), sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, target in zip(axes, targets):
+        s = t[t["target"] == target]
+        labels = [f"{p}\n{v}" for p, v in s[["peg", "variant"]].drop_duplicates().values]
+        x = np.arange(len(labels))
+        for k, src in enumerate(("SOM unit", "unit x region")):
+            vals = s[s["source"] == src]["share"].to_numpy()
+            ax.bar(x + (k - 0.5) * 0.38, vals, 0.38, label=src)
+        ax.set_xticks(x, labels, fontsize=6)
+        ax.set(title=target.replace("_", " "), ylim=(0, 1))
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("I / H (share of the entropy removed)")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
     return fig

@@ -5,8 +5,9 @@ The pipeline, per peg (cylinder, square, triangle):
 1. :func:`som_data`: filtered torque vectors (Mx, My, Mz) recorded while the robot senses in
    contact during random trials (thesis: about 70,000);
 2. :func:`trained_som`: the 6x4 hexagonal bubble map, 150,000 steps (alpha 0.1, radius 4)
-   then 1,500,000 (alpha 0.05, radius 2) -> Figs. 5.14/5.15, 5.22/5.23, 5.28/5.29
-   (:func:`som_maps`);
+   then 1,500,000 (alpha 0.05, radius 2), over the torques standardised per channel
+   (:func:`som_scaling`, kept with the codebook) -> Figs. 5.14/5.15, 5.22/5.23, 5.28/5.29
+   (:func:`som_maps`, drawn in N m);
 3. :func:`learning_run`: the learning trials (cylinder 4,000 with a 20 s timeout; square and
    triangle 8,000 with 30 s, the rating of failed trials in Fig. 5.24) -> Figs. 5.16/5.17,
    5.24/5.25, 5.30/5.31 and, with the square's SOM, 5.33/5.34;
@@ -34,6 +35,11 @@ never turned for them).
 Time. A trial's time is the simulated time from the guarded move at the nominal goal to the
 end of the trial (the hole found, or the timeout), the exploration time of Fig. 5.16.
 
+Learning. The learner's settings are :data:`LEARNER` (chapter 3's schedule) and
+:data:`TIMEOUT_TERMINAL` (a timed-out trial ends the return); both are part of every learning
+run's cache key. Why the learner learns or does not is measured in
+:mod:`replica.experiments.ch5_diagnostics`.
+
 Every function takes ``mode`` (smoke / quick / full) and a ``seed``.
 """
 
@@ -41,6 +47,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import math
 import os
 import time
 import zlib
@@ -66,10 +73,11 @@ from ..som import SOM, Phase
 from . import pick_scale
 
 __all__ = ["Scale", "SCALES", "scale", "SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_HOLE_YAW_DEG",
-           "cache_dir", "tasks", "run_all", "som_data", "trained_som", "learning_run",
+           "cache_dir", "tasks", "run_all", "som_data", "trained_som", "som_scaling",
+           "state_perception", "LEARNER", "TIMEOUT_TERMINAL", "learning_run",
            "evaluation", "LearningRun", "SOMMap", "Transfer", "som_maps", "insertion_time",
-           "success_per_block", "success_rate", "success_vs_time", "policy_map", "figure_5_14",
-           "figure_5_15",
+           "success_per_block", "success_rate", "above_chance", "success_vs_time", "policy_map",
+           "figure_5_14", "figure_5_15",
            "figure_5_16", "figure_5_17", "figure_5_19", "figure_5_20", "figure_5_22",
            "figure_5_23", "figure_5_24", "figure_5_25", "figure_5_26", "figure_5_28",
            "figure_5_29", "figure_5_30", "figure_5_31", "figure_5_32", "figure_5_33",
@@ -188,7 +196,8 @@ def _som_tag(sc: Scale, peg: str) -> str:
 def _learn_tag(sc: Scale, name: str) -> str:
     peg, som_peg = LEARNING[name]
     timeout = sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout
-    return _tag(_som_tag(sc, som_peg), name, _n_learning(sc, name), timeout)
+    return _tag(_som_tag(sc, som_peg), name, _n_learning(sc, name), timeout,
+                sorted(LEARNER.items()), TIMEOUT_TERMINAL)
 
 
 def _key(name: str, seed: int) -> list[int]:
@@ -206,8 +215,16 @@ def _env(peg, timeout, hole_xy=None, hole_yaw_deg=0.0):
     return PegInHoleEnv(Scene(**kw), timeout=timeout, action_frame=frame)
 
 
+#: the learner's settings beyond the thesis's printed ones (Tmax = 75, gamma = 1, reward -1):
+#: chapter 3's alpha0 = 0.5, tau = 300, Tmin = 0.5, beta = 0.992 and Eq. 3.16 per pair
+LEARNER: dict = {}
+#: a trial cut off by its timeout ends the return: the thesis argues for no discount because
+#: "the maximum reinforcement is bounded" by the timeout (Sect. 5.2.4)
+TIMEOUT_TERMINAL = True
+
+
 def _learner(perception, peg) -> QLearner:
-    return QLearner(perception.n_states, PEG_ACTIONS[peg])
+    return QLearner(perception.n_states, PEG_ACTIONS[peg], **LEARNER)
 
 
 #: the learning runs: name -> (peg, SOM peg)
@@ -290,24 +307,56 @@ def som_data(peg: str, mode: str, seed: int = 0) -> np.ndarray:
 
 def _som_task(peg, mode, seed, progress=False):
     sc = scale(mode)
-    path = cache_dir(mode) / f"som_{peg}_{_som_tag(sc, peg)}_s{seed}.npy"
+    path = cache_dir(mode) / f"som_{peg}_{_som_tag(sc, peg)}_s{seed}.npz"
     if path.is_file():
         return path
     X = som_data(peg, mode, seed)
+    center, spread = _som_scaling(X)
     som = SOM(6, 4, topology="hexa", neighborhood="bubble",
               phases=[Phase(int(r), a, rad) for r, a, rad in sc.som_phases], order="shuffle",
-              random_state=np.random.default_rng(_key(f"som_{peg}", seed))).fit(X)
-    np.save(path.with_suffix(".tmp.npy"), som.codebook_)
-    os.replace(path.with_suffix(".tmp.npy"), path)
+              random_state=np.random.default_rng(_key(f"som_{peg}", seed))).fit(
+                  (X - center) / spread)
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez(tmp, codebook=som.codebook_, center=center, scale=spread)
+    os.replace(tmp, path)
     return path
 
 
+def _som_scaling(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The input scaling of the chapter's maps: per-channel standardisation (mean and standard
+    deviation of the training torques). The thesis leaves the scaling open; unscaled, Mz,
+    whose spread is about a tenth of Mx's and My's, barely moves the winner."""
+    spread = X.std(axis=0)
+    if np.any(spread <= 0):
+        raise ValueError("a torque channel of the SOM data is constant; cannot standardise")
+    return X.mean(axis=0), spread
+
+
 def trained_som(peg: str, mode: str, seed: int = 0) -> SOM:
-    """The 6x4 hexagonal bubble map of ``peg`` (Sect. 5.3.1), trained on :func:`som_data`."""
+    """The 6x4 hexagonal bubble map of ``peg`` (Sect. 5.3.1), trained on :func:`som_data`
+    standardised per channel (its codebook is in the standardised space; the scaling is
+    :func:`som_scaling`)."""
     if peg not in PEGS:
         raise ValueError(f"unknown peg {peg!r}; expected one of {PEGS}")
-    cb = np.load(_som_task(peg, mode, seed))
+    with np.load(_som_task(peg, mode, seed)) as z:
+        cb = z["codebook"]
     return SOM(6, 4, topology="hexa", neighborhood="bubble").set_codebook(cb)
+
+
+def som_scaling(peg: str, mode: str, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The centre and scale (N m, (3,) each) of the map of ``peg``: its input is
+    ``(torque - center) / scale``."""
+    if peg not in PEGS:
+        raise ValueError(f"unknown peg {peg!r}; expected one of {PEGS}")
+    with np.load(_som_task(peg, mode, seed)) as z:
+        return z["center"].copy(), z["scale"].copy()
+
+
+def state_perception(peg: str, som_peg: str, mode: str, seed: int = 0,
+                     frame_yaw_deg: float = 0.0):
+    """The thesis's perception of ``peg`` with the map of ``som_peg`` and its scaling."""
+    center, spread = som_scaling(som_peg, mode, seed)
+    return perception_for(trained_som(som_peg, mode, seed), peg, frame_yaw_deg, center, spread)
 
 
 @dataclass
@@ -336,6 +385,7 @@ def som_maps(peg: str, mode: str, seed: int = 0, n_grid: int = 200,
              n_sample: int = 5000) -> SOMMap:
     """The map of ``peg`` with what Figs. 5.14/5.15 (and 5.22/5.23, 5.28/5.29) draw."""
     som = trained_som(peg, mode, seed)
+    center, spread = som_scaling(peg, mode, seed)
     X = som_data(peg, mode, seed)
     d = som.lattice_distances()
     i, j = np.nonzero(np.triu(d <= 1.0 + 1e-9, k=1))
@@ -347,10 +397,10 @@ def som_maps(peg: str, mode: str, seed: int = 0, n_grid: int = 200,
     my = np.linspace(lo[1] - pad[1], hi[1] + pad[1], n_grid)
     gx, gy = np.meshgrid(mx, my)
     grid = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, np.median(X[:, 2]))])
-    vor = som.winners(grid).reshape(gx.shape)
-    hits = np.bincount(som.winners(X), minlength=som.n_units)
-    return SOMMap(peg, som, som.codebook_.copy(), np.column_stack([i, j]), sample, mx, my, vor,
-                  hits)
+    vor = som.winners((grid - center) / spread).reshape(gx.shape)
+    hits = np.bincount(som.winners((X - center) / spread), minlength=som.n_units)
+    return SOMMap(peg, som, som.codebook_ * spread + center, np.column_stack([i, j]), sample,
+                  mx, my, vor, hits)
 
 
 # ---------------------------------------------------------------------------- learning
@@ -376,14 +426,15 @@ def _n_learning(sc: Scale, name: str) -> int:
 def _learning_task(name, mode, seed, progress=False):
     sc = scale(mode)
     peg, som_peg = LEARNING[name]
-    perception = perception_for(trained_som(som_peg, mode, seed), peg)
+    perception = state_perception(peg, som_peg, mode, seed)
     learner = _learner(perception, peg)
     n = _n_learning(sc, name)
     timeout = sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout
     folder = cache_dir(mode) / f"learn_{name}_{_learn_tag(sc, name)}_s{seed}"
     log = run_trials(_env(peg, timeout), perception, LearningPolicy(learner), n,
                      seed=_key(f"learn_{name}", seed), checkpoint_dir=folder,
-                     checkpoint_every=sc.checkpoint_every, progress=progress, desc=name)
+                     checkpoint_every=sc.checkpoint_every, progress=progress, desc=name,
+                     timeout_terminal=TIMEOUT_TERMINAL)
     return log, learner, perception, timeout
 
 
@@ -410,7 +461,7 @@ def _retrain_task(mode, seed, progress=False):
                       seed=_key("cyl_rotated_retrain", seed),
                       checkpoint_dir=cache_dir(mode) / f"retrain_rotated_{tag}_s{seed}",
                       checkpoint_every=sc.checkpoint_every, progress=progress,
-                      desc="rotated retrain")
+                      desc="rotated retrain", timeout_terminal=TIMEOUT_TERMINAL)
 
 
 def _eval_chunk_task(name, chunk, mode, seed, progress=False):
@@ -626,6 +677,17 @@ def success_rate(log, within=None, last=None, first=None) -> float:
     return float(100 * ok.mean())
 
 
+def above_chance(log, chance_pct: float, within=None, z: float = 2.0) -> bool:
+    """Whether a log's success rate lies above a chance rate (per cent, e.g. the random
+    controller's) by more than ``z`` binomial standard errors of the log's own trials."""
+    n = len(log)
+    if n == 0:
+        raise ValueError("an empty log has no success rate")
+    p = chance_pct / 100
+    se = math.sqrt(max(p * (1 - p), 1e-12) / n)
+    return bool(success_rate(log, within=within) / 100 > p + z * se)
+
+
 def policy_map(name: str, mode: str, seed: int = 0) -> pd.DataFrame:
     """The learnt policy of a learning run as a map: for every (SOM unit, location region)
     its best action, Q-value and number of updates. Regions are numbered
@@ -833,12 +895,19 @@ def claims(mode: str, seed: int = 0) -> dict:
         "c5.3-sq-random-210s": success_rate(ev["sq_random_long"], within=lt),
         "c5.3-sq-learned-210s": success_rate(ev["sq_learnt_long"], within=lt),
         "c5.3-tri-learned": success_rate(tri.log, last=tri_n),
+        # the learnt sides must not both sit at the random controller's rate
         "c5.3-order-tri-random-easier": bool(
             success_rate(ev["tri_random_long"]) > success_rate(ev["sq_random_long"])
-            and success_rate(ev["tri_learnt_long"]) < success_rate(ev["sq_learnt_long"])),
-        # at equal numbers of trials: the last 500 of each run of len(trisq.log) trials
-        "c5.3-order-transfer": bool(success_rate(trisq.log, last=sq_n)
-                                    >= success_rate(tri.log.iloc[:len(trisq.log)], last=sq_n)),
+            and success_rate(ev["tri_learnt_long"]) < success_rate(ev["sq_learnt_long"])
+            and above_chance(ev["sq_learnt_long"], success_rate(ev["sq_random_long"]))),
+        # at equal numbers of trials: the last 500 of each run of len(trisq.log) trials; a tie
+        # of two runs at the random rate does not count
+        "c5.3-order-transfer": bool(
+            success_rate(trisq.log, last=sq_n)
+            >= success_rate(tri.log.iloc[:len(trisq.log)], last=sq_n)
+            and above_chance(trisq.log.iloc[-sq_n:],
+                             success_rate(ev["tri_random_long"], within=sc.poly_timeout),
+                             within=sc.poly_timeout)),
     }
 
 

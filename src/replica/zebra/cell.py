@@ -57,7 +57,11 @@ class ControlParams:
     action_cycles: int = 70               # (thesis)
     pause_cycles: int = 45                # (thesis)
     step_length: float = 0.001            # m per compliant translation step
-    step_angle_deg: float = 1.0           # degrees per compliant rotation step
+    # degrees per compliant rotation step: the thesis's 3 angle segments over +-14 degrees
+    # have edges at +-4.67, which two steps should cross (>= 2.34), and the lattice of yaws a
+    # trial can reach, e0 + k * step, must come within the +-2 degree capture window of
+    # every start e0 (<= 4)
+    step_angle_deg: float = 3.0
     guarded_speed: float = 0.005          # m/s
     standoff: float = 0.002               # the nominal goal lies this far above the surface (m)
     insertion_depth: float = 0.010        # the hole is found after this free fall (thesis)
@@ -65,9 +69,10 @@ class ControlParams:
     explore_half_angle_deg: float = 14.0  # the +-14 degree exploration range (thesis)
     force_gain: float = 1e-3              # m/s per N of normal force error
     # Damping control (Fig. 5.11): "low" gains on the tangential axes, chosen as the largest
-    # that keep the lag behind a commanded step within a tenth of it under sliding friction:
-    # 0.1 mm / (0.35 * 1.47 N * 0.5 s) = 3.9e-4 m/s per N; about the hole axis, 0.1 degree /
-    # (the square face's friction torque 5.7e-3 N m * 0.5 s) = 0.6 rad/s per N m.
+    # that let sliding friction hold a 0.5 s step back by no more than 0.1 mm (a tenth of a
+    # translation step): 0.1 mm / (0.35 * 1.47 N * 0.5 s) = 3.9e-4 m/s per N; about the hole
+    # axis by no more than 0.1 degree: 0.1 degree / (the square face's friction torque
+    # 5.7e-3 N m * 0.5 s) = 0.6 rad/s per N m.
     tangential_gain: float = 4e-4         # m/s per N of tangential force
     rotational_gain: float = 0.6          # rad/s per N m of torque about the tool axis
     settle_cycles: int = 60               # cycles to settle and record the weight at reset

@@ -147,6 +147,10 @@ class Scene:
         Several contact points per convex pair (MuJoCo's multi-CCD). None: on for the square
         and the triangle, off for the cylinder, whose flat face meets many rim boxes at once
         (one point per box is 3.5 times faster and the rim still carries the peg).
+    grasp_stiffness : float
+        Rotational stiffness of the grasp about the two axes across the peg (N m/rad): how
+        much the peg tilts in the fingers under a side load at its tip (see the model's
+        README, "Grasp").
     edge_break : float
         The 45-degree chamfer that breaks the peg's bottom edge (m; an estimate: a turned or
         sanded wooden peg has no sharp edge, and 0.5 mm is the usual "break all edges"). The
@@ -166,6 +170,7 @@ class Scene:
     contact_timeconst: float = 0.005
     multiccd: bool | None = None
     edge_break: float = 0.0005
+    grasp_stiffness: float = 1.0
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
@@ -199,6 +204,10 @@ class Scene:
                              "(the run would go unstable); use at most 4 ms")
         if not 0.0 <= self.edge_break <= 0.002:
             raise ValueError(f"edge_break must lie in [0, 2] mm, got {self.edge_break} m")
+        if not (isinstance(self.grasp_stiffness, int | float)
+                and 0.1 <= self.grasp_stiffness <= 1000.0):
+            raise ValueError(f"grasp_stiffness must lie in [0.1, 1000] N m/rad, got "
+                             f"{self.grasp_stiffness!r}")
         if self.contact_timeconst < 2 * self.timestep:
             raise ValueError(f"contact_timeconst {self.contact_timeconst} must be at least "
                              f"twice the timestep ({self.timestep}) for a stable contact")
@@ -234,9 +243,8 @@ def _quat_z(angle: float) -> list[float]:
     return [math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)]
 
 
-#: rotational stiffness (N m/rad), damping (N m s/rad) and armature (kg m^2) of the grasp about
-#: the two axes across the peg: a parallel gripper holds a wooden peg firmly but not rigidly.
-GRASP_STIFFNESS = 50.0
+#: damping (N m s/rad) and armature (kg m^2) of the grasp about the two axes across the peg
+#: (its stiffness is ``Scene.grasp_stiffness``)
 GRASP_DAMPING = 0.3
 GRASP_ARMATURE = 5e-4
 #: sides of the cylinder's broken-edge mesh
@@ -253,7 +261,7 @@ def _add_peg(gripper, scene: Scene, spec: mujoco.MjSpec) -> None:
     peg = gripper.add_body(name="peg", pos=[0, 0, pivot], gravcomp=1)
     for axis, name in (([1, 0, 0], "grasp_x"), ([0, 1, 0], "grasp_y")):
         peg.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=axis,
-                      stiffness=GRASP_STIFFNESS, damping=GRASP_DAMPING,
+                      stiffness=scene.grasp_stiffness, damping=GRASP_DAMPING,
                       armature=GRASP_ARMATURE)
     e = scene.edge_break
     tip = _PEG_TOP + _PEG_LENGTH - pivot

@@ -1,0 +1,488 @@
+"""Why the chapter 5 learner learns, or does not: what the perception state says about the
+correct action, measured on the simulated cell (Sect. 5.3).
+
+The learner of Sect. 5.3 can only learn an action that its state tells apart. For the pegs
+that are not round the correct action depends on two hidden facts: the direction of the true
+offset from the hole (one of 8 octants) and the sign of the yaw error. This module measures
+how much of each the perception carries, and runs the controls that bound what the learner
+and the cell can do:
+
+- :func:`sensing_samples`: one row per perception of random (or other) trials: the filtered
+  torques the agent sees, its location estimate, and the hidden truth (offset, yaw error,
+  active contacts);
+- :func:`state_information`: the entropy of the octant and of the yaw sign, and what is left
+  of it given the SOM winner, the winner x location region, and a classifier over the raw
+  filtered torques (cross-validated, grouped by trial);
+- :func:`angle_segment_occupancy`: the share of perceptions in each angle segment (a segment
+  that never changes is a constant feature);
+- :func:`torque_map`: the filtered torques at rest over a grid of offsets and yaw errors,
+  with the number of contacts MuJoCo reports (the contact model's part in the signal);
+- :func:`oracle_policy` and :class:`OracleState`: a policy that knows the true offset and yaw
+  (what the actions and the physics allow), and a 27-state Markov state for the unchanged
+  :class:`~replica.agent.QLearner` (what the learner does with a state that tells the
+  correct action): both are controls, not thesis experiments;
+- :func:`table_coverage`: updates per table entry and untried actions of a learnt table.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from ..agent import FixedPolicy, LocationRegions, RandomPolicy, towards_hole, trial_streams
+
+__all__ = ["sensing_samples", "state_information", "entropy_bits", "conditional_entropy_bits",
+           "angle_segment_occupancy", "torque_map", "oracle_policy", "OracleState",
+           "table_coverage", "offset_octant", "SAMPLE_COLUMNS", "Scale", "SCALES", "scale",
+           "VARIANTS", "variant_samples", "variant_perception", "information_table",
+           "oracle_rates", "markov_run", "torque_maps", "success_by_start"]
+
+SAMPLE_COLUMNS = ("trial", "step", "Mx", "My", "Mz", "Fz", "loc_x", "loc_y", "loc_yaw",
+                  "dx", "dy", "yaw_error", "n_contacts", "success")
+
+
+def offset_octant(dx, dy, action_frame_yaw_deg: float = 0.0) -> np.ndarray:
+    """The octant (0-7) of the direction *towards* the hole from a peg offset ``(dx, dy)``
+    (m, base frame), in the frame of the motion directions: the index of the translation
+    action that points closest to the hole."""
+    ang = np.degrees(np.arctan2(-np.asarray(dy, float), -np.asarray(dx, float)))
+    return (np.rint((ang - action_frame_yaw_deg) / 45.0).astype(int)) % 8
+
+
+def _n_peg_contacts(cell) -> int:
+    d = cell.data
+    n = 0
+    for i in range(d.ncon):
+        c = d.contact[i]
+        if c.geom1 in cell._peg_geoms or c.geom2 in cell._peg_geoms:
+            n += 1
+    return n
+
+
+def sensing_samples(env, n_trials: int, *, seed=0, policy=None, perception=None,
+                    progress: bool = False) -> pd.DataFrame:
+    """Run ``n_trials`` trials of ``env`` with ``policy`` (default: random actions) and return
+    one row per perception (the observation after the approach and after every step that
+    did not end the trial): the filtered torques ``Mx, My, Mz`` (N m) and force ``Fz`` (N),
+    the location estimate ``loc_*`` (m, m, degrees), the true offset ``dx, dy`` (m, base
+    frame) and yaw error (degrees), the number of peg contacts, and whether the trial
+    succeeded. ``perception`` is passed to the policy (None for the random policy)."""
+    if not (isinstance(n_trials, int) and n_trials >= 1):
+        raise ValueError(f"n_trials must be a positive integer, got {n_trials!r}")
+    policy = RandomPolicy(env.n_actions) if policy is None else policy
+    rows = []
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=n_trials, desc="samples", leave=False)
+    key = [int(s) for s in np.atleast_1d(seed)]
+    for k in range(n_trials):
+        env_seed, rng = trial_streams(key, k)
+        obs, info = env.reset(seed=env_seed)
+        done = info["success"]
+        trial_rows = []
+        step = 0
+        while not done:
+            c = env.cell
+            off = c.peg_offset()
+            t, loc = obs["torque"], obs["location"]
+            trial_rows.append([k, step, t[0], t[1], t[2], obs["force"][2], loc[0], loc[1],
+                               loc[2], off[0], off[1], c.true_yaw_error_deg(),
+                               _n_peg_contacts(c)])
+            s = None if perception is None else perception(obs)
+            obs, _, term, trunc, info = env.step(policy.act(s, obs, env, rng))
+            done = term or trunc
+            step += 1
+        rows.extend(r + [bool(info["success"])] for r in trial_rows)
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return pd.DataFrame(rows, columns=list(SAMPLE_COLUMNS))
+
+
+def entropy_bits(labels) -> float:
+    """Plug-in entropy (bits) of a discrete variable."""
+    _, n = np.unique(np.asarray(labels), return_counts=True)
+    p = n / n.sum()
+    return float(-(p * np.log2(p)).sum())
+
+
+def conditional_entropy_bits(labels, given) -> float:
+    """Plug-in conditional entropy H(labels | given) in bits."""
+    labels, given = np.asarray(labels), np.asarray(given)
+    if labels.shape != given.shape:
+        raise ValueError("labels and given must have the same length")
+    h = 0.0
+    for g in np.unique(given):
+        m = given == g
+        h += m.mean() * entropy_bits(labels[m])
+    return float(h)
+
+
+def _classifier_accuracy(X, y, groups, random_state=0) -> float:
+    from sklearn.ensemble import HistGradientBoostingClassifier
+    from sklearn.model_selection import GroupKFold, cross_val_score
+    n_groups = len(np.unique(groups))
+    if n_groups < 2 or len(np.unique(y)) < 2:
+        return float("nan")
+    cv = GroupKFold(n_splits=min(5, n_groups))
+    clf = HistGradientBoostingClassifier(max_iter=40, max_leaf_nodes=15,
+                                         random_state=random_state)
+    return float(cross_val_score(clf, X, y, groups=groups, cv=cv).mean())
+
+
+def state_information(samples: pd.DataFrame, perception=None, *, min_yaw_deg: float = 1.0,
+                      action_frame_yaw_deg: float = 0.0, in_contact: bool = True,
+                      random_state=0) -> pd.DataFrame:
+    """What the perception tells about the correct action, from :func:`sensing_samples`.
+
+    Targets: ``octant`` (the direction towards the hole, :func:`offset_octant`) and
+    ``yaw_sign`` (the sign of the yaw error, among perceptions with ``|error| >
+    min_yaw_deg``, where the rotation matters). For each target the table gives its entropy
+    ``H`` (bits), the chance accuracy (the commonest class), and for each source of
+    information the conditional entropy ``H_given`` and the information ``I = H - H_given``
+    (plug-in estimates, biased upward for sources with many values: compare sources on the
+    same data) or, for ``raw torques``, the accuracy of a gradient-boosting classifier over
+    (Mx, My, Mz), 5-fold cross-validated with folds grouped by trial.
+
+    Sources: ``SOM unit`` and ``unit x region`` when ``perception`` (a
+    :class:`~replica.agent.Perception`) is given. ``in_contact`` keeps only perceptions
+    with the peg pressing on the surface (filtered Fz below -0.05 kgf).
+    """
+    need = {"Mx", "My", "Mz", "Fz", "dx", "dy", "yaw_error", "trial", "loc_x", "loc_y",
+            "loc_yaw"}
+    missing = need - set(samples.columns)
+    if missing:
+        raise ValueError(f"samples lack columns {sorted(missing)}; use sensing_samples")
+    df = samples
+    if in_contact:
+        df = df[df["Fz"] < -0.05 * 9.80665]
+    if len(df) < 10:
+        raise ValueError(f"only {len(df)} perceptions in contact: too few to measure")
+    X = df[["Mx", "My", "Mz"]].to_numpy()
+    oct_ = offset_octant(df["dx"], df["dy"], action_frame_yaw_deg)
+    yaw_ok = np.abs(df["yaw_error"].to_numpy()) > min_yaw_deg
+    sign = np.sign(df["yaw_error"].to_numpy())
+    units = regions = None
+    if perception is not None:
+        units = np.array([perception.features(x) for x in X])
+        locs = df[["loc_x", "loc_y", "loc_yaw"]].to_numpy()
+        regions = np.array([perception.regions(v) for v in locs])
+    rows = []
+    for target, y, m in (("octant", oct_, np.ones(len(df), bool)),
+                         ("yaw_sign", sign, yaw_ok)):
+        if m.sum() < 10 or len(np.unique(y[m])) < 2:
+            continue
+        yy = y[m]
+        h = entropy_bits(yy)
+        chance = float(np.unique(yy, return_counts=True)[1].max() / len(yy))
+        base = {"target": target, "n": int(m.sum()), "H": h, "chance": chance}
+        if units is not None:
+            for src, g in (("SOM unit", units[m]),
+                           ("unit x region", units[m] * 1000 + regions[m])):
+                hg = conditional_entropy_bits(yy, g)
+                rows.append({**base, "source": src, "H_given": hg, "I": h - hg,
+                             "accuracy": np.nan})
+        acc = _classifier_accuracy(X[m], yy, df["trial"].to_numpy()[m], random_state)
+        rows.append({**base, "source": "raw torques", "H_given": np.nan, "I": np.nan,
+                     "accuracy": acc})
+    return pd.DataFrame(rows)
+
+
+def angle_segment_occupancy(samples: pd.DataFrame,
+                            regions: LocationRegions | None = None) -> pd.Series:
+    """Share of perceptions in each angle segment of ``regions`` (default: the thesis's 3
+    segments over +-14 degrees), from the location estimate's yaw."""
+    regions = regions if regions is not None else LocationRegions(n_angle_segments=3)
+    n = regions.n_angle_segments
+    edges = np.linspace(-regions.angle_range_deg, regions.angle_range_deg, n + 1)[1:-1]
+    seg = np.searchsorted(edges, samples["loc_yaw"].to_numpy(), side="right")
+    return pd.Series(np.bincount(seg, minlength=n) / max(len(seg), 1),
+                     index=pd.Index(range(n), name="angle segment"), name="share")
+
+
+def torque_map(peg: str, offsets_mm, yaws_deg, *, directions_deg=(0.0, 90.0, 180.0, 270.0),
+               scene_kw: dict | None = None, control=None, seed: int = 0) -> pd.DataFrame:
+    """The filtered torques at rest for static placements of ``peg``: for every offset
+    radius (mm) along each direction (degrees, hole frame) and every yaw error, the peg is put
+    at that pose, the guarded move brings it down, and one sensing phase reads the sensor.
+    Columns: ``r_mm``, ``direction``, ``yaw``, ``inserted`` (fell in at once), ``Mx``, ``My``,
+    ``Mz`` (N m), ``Fz`` (N), ``n_contacts`` and the mean contact position ``cx, cy`` (mm,
+    relative to the hole axis)."""
+    from ..zebra import PegInHoleEnv, Scene
+    env = PegInHoleEnv(Scene(peg=peg, **(scene_kw or {})), control, timeout=5.0, seed=seed)
+    hole_yaw = math.radians(env.scene.hole_yaw_deg)
+    rows = []
+    for r in offsets_mm:
+        for d in directions_deg:
+            a = math.radians(d) + hole_yaw
+            off = (r * 1e-3 * math.cos(a), r * 1e-3 * math.sin(a))
+            for y in yaws_deg:
+                obs, info = env.reset(seed=seed, options={"offset": off, "yaw_error_deg": y})
+                c = env.cell
+                d_ = c.data
+                pos = [d_.contact[i].pos[:2] for i in range(d_.ncon)
+                       if d_.contact[i].geom1 in c._peg_geoms
+                       or d_.contact[i].geom2 in c._peg_geoms]
+                cxy = (np.mean(pos, axis=0) - c.hole_pos[:2]) * 1e3 if pos else (np.nan,) * 2
+                t = obs["torque"]
+                rows.append({"r_mm": r, "direction": d, "yaw": y,
+                             "inserted": bool(info["success"]), "Mx": t[0], "My": t[1],
+                             "Mz": t[2], "Fz": obs["force"][2], "n_contacts": len(pos),
+                             "cx": cxy[0], "cy": cxy[1]})
+    return pd.DataFrame(rows)
+
+
+def oracle_policy() -> FixedPolicy:
+    """A policy that knows the true offset and yaw error (:func:`replica.agent.towards_hole`):
+    it rotates while the yaw error exceeds half a rotation step, then steps towards the hole.
+    A control of what the actions and the physics allow."""
+    return FixedPolicy(towards_hole)
+
+
+class OracleState:
+    """A Markov state from the simulation's truth, for the unchanged Q-learner: the octant of
+    the direction towards the hole (or 8, "near": within ``near_mm`` of the axis), times the
+    sign of the yaw error (3 values: below ``-tol_deg``, within, above) for the pegs that are
+    not round: 27 states (9 for the cylinder). A control that tells what the learner does with
+    a state that tells the correct action; not the thesis's perception."""
+
+    def __init__(self, env, near_mm: float = 0.3, tol_deg: float | None = None):
+        self.env = env
+        self.near = near_mm * 1e-3
+        self.tol = (0.5 * env.control.step_angle_deg) if tol_deg is None else tol_deg
+        self.n_yaw = 1 if env.n_actions == 8 else 3
+        self.n_states = 9 * self.n_yaw
+
+    def __call__(self, obs) -> int:
+        c = self.env.cell
+        dx, dy, _ = c.peg_offset()
+        frame = self.env.scene.hole_yaw_deg if self.env.action_frame == "hole" else 0.0
+        o = 8 if math.hypot(dx, dy) < self.near else int(offset_octant(dx, dy, frame))
+        if self.n_yaw == 1:
+            return o
+        e = c.true_yaw_error_deg()
+        ys = 0 if e < -self.tol else (2 if e > self.tol else 1)
+        return ys * 9 + o
+
+
+def table_coverage(learner) -> dict:
+    """How far a learnt table is from drained: visited states, updates per visited entry
+    (mean and median), the share of actions never tried in visited states, and the median
+    best Q-value over visited states."""
+    N = learner.N_
+    visited = N.sum(axis=1) > 0
+    if not visited.any():
+        return {"states_visited": 0, "updates_per_entry_mean": 0.0,
+                "updates_per_entry_median": 0.0, "untried_share": float("nan"),
+                "median_max_q": float("nan"), "updates": 0}
+    Nv = N[visited]
+    return {"states_visited": int(visited.sum()),
+            "updates_per_entry_mean": float(Nv.mean()),
+            "updates_per_entry_median": float(np.median(Nv)),
+            "untried_share": float((Nv == 0).mean()),
+            "median_max_q": float(np.median(learner.Q_[visited].max(axis=1))),
+            "updates": int(N.sum())}
+
+
+# ---------------------------------------------------------------------------- experiments
+@dataclass(frozen=True)
+class Scale:
+    """Sizes of the diagnostics of one mode: random trials per cell variant and peg for the
+    information measures, oracle-policy trials per peg, Markov-state learning trials, the
+    static torque-map grid and the SOM recipe fitted to each variant's samples."""
+
+    info_trials: int
+    oracle_trials: int
+    markov_trials: int
+    map_radii_mm: tuple
+    map_yaws_deg: tuple
+    som_phases: tuple
+
+
+SCALES = {
+    "smoke": Scale(2, 1, 2, (0.0, 0.4), (-2.0, 0.0, 2.0), ((500, 0.1, 4.0), (2000, 0.05, 2.0))),
+    "quick": Scale(8, 3, 30, (0.0, 0.4), (-3.0, 0.0, 3.0),
+                   ((5000, 0.1, 4.0), (50_000, 0.05, 2.0))),
+    "full": Scale(150, 100, 1500, (0.0, 0.2, 0.4, 0.6, 0.8), (-4.0, -2.0, -1.0, 0.0, 1.0, 2.0, 4.0),
+                  ((150_000, 0.1, 4.0), (1_500_000, 0.05, 2.0))),
+}
+
+#: the cell variants compared: the chapter's model, and the earlier one (a stiff grasp, raw
+#: torques into the map, 1-degree rotation steps)
+VARIANTS = {
+    "model": {"grasp_stiffness": None, "step_angle_deg": None, "scaling": "standardised"},
+    "stiff grasp, raw map, 1 degree": {"grasp_stiffness": 50.0, "step_angle_deg": 1.0,
+                                       "scaling": "raw"},
+}
+
+
+def scale(mode: str) -> Scale:
+    """The diagnostics' scale of ``mode`` (smoke, quick or full)."""
+    from . import pick_scale
+    return pick_scale(SCALES, mode)
+
+
+def _variant_env(peg: str, variant: str, timeout: float):
+    from ..zebra import ControlParams, PegInHoleEnv, Scene
+    if variant not in VARIANTS:
+        raise ValueError(f"unknown variant {variant!r}; expected one of {sorted(VARIANTS)}")
+    v = VARIANTS[variant]
+    scene = Scene(peg=peg) if v["grasp_stiffness"] is None else Scene(
+        peg=peg, grasp_stiffness=v["grasp_stiffness"])
+    control = ControlParams() if v["step_angle_deg"] is None else ControlParams(
+        step_angle_deg=v["step_angle_deg"])
+    frame = "base" if peg == "cylinder" else "hole"
+    return PegInHoleEnv(scene, control, timeout=timeout, action_frame=frame)
+
+
+def _diag_dir(mode: str):
+    from .ch5 import cache_dir
+    return cache_dir(mode) / "diagnostics"
+
+
+def _tag(*values) -> str:
+    import hashlib
+    return hashlib.sha256(repr(values).encode()).hexdigest()[:8]
+
+
+def variant_samples(peg: str, variant: str, mode: str, seed: int = 0) -> pd.DataFrame:
+    """:func:`sensing_samples` of random trials (20 s timeout, cached) of ``peg`` in a cell
+    variant of :data:`VARIANTS`."""
+    sc = scale(mode)
+    path = _diag_dir(mode) / f"samples_{peg}_{_tag(variant, sc.info_trials)}_s{seed}.csv"
+    if path.is_file():
+        return pd.read_csv(path)
+    env = _variant_env(peg, variant, 20.0)
+    from .ch5 import _key
+    df = sensing_samples(env, sc.info_trials, seed=_key(f"diag_{peg}_{variant}", seed))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.csv")
+    df.to_csv(tmp, index=False)
+    import os
+    os.replace(tmp, path)
+    return df
+
+
+def variant_perception(peg: str, variant: str, samples: pd.DataFrame, mode: str,
+                       seed: int = 0):
+    """The thesis's perception with a 6x4 map fitted to the in-contact torques of
+    ``samples``, scaled as the variant says (the mode's SOM recipe)."""
+    from ..agent import Perception
+    from ..agent import SOMFeatures as _F
+    from ..som import SOM, Phase
+    from .ch5 import _key
+    sc = scale(mode)
+    X = samples.loc[samples["Fz"] < -0.05 * 9.80665, ["Mx", "My", "Mz"]].to_numpy()
+    if VARIANTS[variant]["scaling"] == "raw":
+        center, spread = np.zeros(3), np.ones(3)
+    else:
+        center, spread = X.mean(axis=0), X.std(axis=0)
+    som = SOM(6, 4, topology="hexa", neighborhood="bubble",
+              phases=[Phase(int(n), a, r) for n, a, r in sc.som_phases], order="shuffle",
+              random_state=np.random.default_rng(_key(f"diag_som_{peg}_{variant}", seed))).fit(
+                  (X - center) / spread)
+    return Perception(_F(som, center, spread),
+                      LocationRegions(n_angle_segments=1 if peg == "cylinder" else 3))
+
+
+def information_table(mode: str, seed: int = 0, pegs=("cylinder", "square", "triangle"),
+                      variants=None) -> pd.DataFrame:
+    """:func:`state_information` for every peg and cell variant, with the correlation of Mz
+    with the yaw error, the share of perceptions in the middle angle segment and the random
+    trials' success (within 20 s) beside it."""
+    variants = list(VARIANTS) if variants is None else list(variants)
+    out = []
+    for peg in pegs:
+        for v in variants:
+            s = variant_samples(peg, v, mode, seed)
+            p = variant_perception(peg, v, s, mode, seed)
+            t = state_information(s, p, action_frame_yaw_deg=0.0)
+            inside = s[s["Fz"] < -0.05 * 9.80665]
+            c = (float(np.corrcoef(inside["Mz"], inside["yaw_error"])[0, 1])
+                 if peg != "cylinder" and inside["yaw_error"].std() > 0 else np.nan)
+            occ = angle_segment_occupancy(s)
+            t.insert(0, "variant", v)
+            t.insert(0, "peg", peg)
+            t["corr_Mz_yaw"] = c
+            t["middle_segment"] = float(occ.iloc[1]) if peg != "cylinder" else np.nan
+            t["random_success"] = float(s.groupby("trial")["success"].first().mean())
+            out.append(t)
+    return pd.concat(out, ignore_index=True)
+
+
+def oracle_rates(mode: str, seed: int = 0) -> pd.DataFrame:
+    """Success of the oracle policy (:func:`oracle_policy`) per peg, within 20 s and 30 s,
+    and its median time, from the chapter's cell."""
+    from ..agent import run_trials
+    from .ch5 import _key, cache_dir
+    sc = scale(mode)
+    rows = []
+    for peg in ("cylinder", "square", "triangle"):
+        env = _variant_env(peg, "model", 30.0)
+        folder = cache_dir(mode) / f"oracle_{peg}_{sc.oracle_trials}_s{seed}"
+        log = run_trials(env, None, oracle_policy(), sc.oracle_trials,
+                         seed=_key(f"oracle_{peg}", seed), checkpoint_dir=folder,
+                         progress=False)
+        ok = log["success"].to_numpy()
+        t = log["time"].to_numpy()
+        rows.append({"peg": peg, "trials": len(log),
+                     "within 20 s (%)": 100 * (ok & (t <= 20)).mean(),
+                     "within 30 s (%)": 100 * ok.mean(), "median time (s)": float(np.median(t))})
+    return pd.DataFrame(rows)
+
+
+def markov_run(peg: str, mode: str, seed: int = 0, progress: bool = False):
+    """The unchanged learner (the chapter's settings) on :class:`OracleState`, the Markov
+    control state, in the chapter's cell: returns ``(log, learner)``; the learner's ceiling."""
+    from ..agent import PEG_ACTIONS, LearningPolicy, run_trials
+    from . import ch5
+    sc = scale(mode)
+    timeout = 20.0 if peg == "cylinder" else 30.0
+    env = _variant_env(peg, "model", timeout)
+    state = OracleState(env)
+    learner = ch5.QLearner(state.n_states, PEG_ACTIONS[peg], **ch5.LEARNER)
+    tag = _tag(peg, sc.markov_trials, sorted(ch5.LEARNER.items()), ch5.TIMEOUT_TERMINAL)
+    log = run_trials(env, state, LearningPolicy(learner), sc.markov_trials,
+                     seed=ch5._key(f"markov_{peg}", seed),
+                     checkpoint_dir=ch5.cache_dir(mode) / f"markov_{peg}_{tag}_s{seed}",
+                     progress=progress, desc=f"markov {peg}",
+                     timeout_terminal=ch5.TIMEOUT_TERMINAL)
+    return log, learner
+
+
+def torque_maps(peg: str, mode: str, seed: int = 0) -> pd.DataFrame:
+    """:func:`torque_map` of ``peg`` with the chapter's grasp and with the stiff one of the
+    earlier model (column ``grasp``, N m/rad)."""
+    from ..zebra import Scene
+    sc = scale(mode)
+    out = []
+    for g in (Scene().grasp_stiffness, 50.0):
+        m = torque_map(peg, sc.map_radii_mm, sc.map_yaws_deg if peg != "cylinder" else (0.0,),
+                       scene_kw={"grasp_stiffness": g}, seed=seed)
+        m.insert(0, "grasp", g)
+        out.append(m)
+    return pd.concat(out, ignore_index=True)
+
+
+def success_by_start(log: pd.DataFrame, column: str, edges, block: int) -> pd.DataFrame:
+    """Per cent of successful trials of a log by the start's ``column`` (``"abs_yaw"``:
+    ``|start_yaw|``, degrees; ``"radius"``: the start offset, mm) in bins ``edges``, per
+    consecutive block of ``block`` trials: does learning help the easy starts and the hard
+    ones alike?"""
+    if column == "abs_yaw":
+        x = log["start_yaw"].abs().to_numpy()
+    elif column == "radius":
+        x = 1e3 * np.hypot(log["start_dx"], log["start_dy"]).to_numpy()
+    else:
+        raise ValueError(f"column must be 'abs_yaw' or 'radius', got {column!r}")
+    b = np.arange(len(log)) // block
+    bins = pd.cut(x, edges, include_lowest=True)
+    df = pd.DataFrame({"block": b * block + 1, "bin": bins,
+                       "success": log["success"].to_numpy(dtype=float) * 100})
+    return df.pivot_table(index="block", columns="bin", values="success", aggfunc="mean",
+                          observed=False)

@@ -1,0 +1,207 @@
+"""Diagnostics of the chapter 5 learner (replica.experiments.ch5_diagnostics) and the parts
+of the learner they argue for: the SOM's input scaling, the learning-rate rules, a terminal
+timeout. The MuJoCo checks at the end catch an aliased state before a long learning run."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from replica.agent import (
+    LearningPolicy,
+    LocationRegions,
+    Perception,
+    QLearner,
+    SOMFeatures,
+    run_trials,
+)
+from replica.experiments import ch5_diagnostics as D
+from replica.qlearning import learning_rate
+from replica.som import SOM
+
+
+# ---------------------------------------------------------------------------- measures
+def test_entropies_match_hand_values():
+    assert D.entropy_bits([0, 1, 0, 1]) == pytest.approx(1.0)
+    assert D.entropy_bits([3, 3, 3]) == pytest.approx(0.0)
+    assert D.entropy_bits([0, 1, 2, 3]) == pytest.approx(2.0)
+    y = np.array([0, 0, 1, 1])
+    assert D.conditional_entropy_bits(y, y) == pytest.approx(0.0)          # fully told
+    assert D.conditional_entropy_bits(y, [0, 1, 0, 1]) == pytest.approx(1.0)  # independent
+    assert D.conditional_entropy_bits([0, 1, 0, 0], [0, 0, 1, 1]) == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="same length"):
+        D.conditional_entropy_bits([0, 1], [0])
+
+
+def test_offset_octant_points_towards_the_hole():
+    mm = 1e-3
+    # peg at -x of the hole: move +x (action 0); at +y: move -y (270 degrees, action 6)
+    assert D.offset_octant(-1 * mm, 0.0) == 0
+    assert D.offset_octant(0.0, 1 * mm) == 6
+    assert D.offset_octant(1 * mm, 1 * mm) == 5
+    # in a frame turned 90 degrees, base +x is the frame's 270 degrees
+    assert D.offset_octant(-1 * mm, 0.0, action_frame_yaw_deg=90.0) == 6
+
+
+class _Units:
+    """A feature extractor whose unit is the sign of Mz (0 or 1)."""
+
+    n_features = 2
+
+    def __call__(self, t):
+        return int(t[2] > 0)
+
+
+def _samples(n_trials=40, steps=10, informative=True, seed=0):
+    rng = np.random.default_rng(seed)
+    rows = []
+    for k in range(n_trials):
+        for s in range(steps):
+            yaw = rng.uniform(-8, 8)
+            dx, dy = rng.uniform(-2e-3, 2e-3, 2)
+            mz = (np.sign(yaw) if informative else rng.choice([-1, 1])) * 1e-3
+            rows.append([k, s, rng.normal() * 1e-2, rng.normal() * 1e-2, mz, -1.5, 0.0, 0.0,
+                         0.0, dx, dy, yaw, 2, False])
+    return pd.DataFrame(rows, columns=list(D.SAMPLE_COLUMNS))
+
+
+def test_state_information_finds_a_signal_and_its_absence():
+    p = Perception(_Units(), LocationRegions(n_angle_segments=3))
+    told = D.state_information(_samples(informative=True), p).set_index(["target", "source"])
+    yaw = told.loc[("yaw_sign", "SOM unit")]
+    assert yaw.H == pytest.approx(1.0, abs=0.05)
+    assert yaw.I == pytest.approx(yaw.H, abs=1e-9)             # the unit tells the sign
+    assert told.loc[("yaw_sign", "raw torques")].accuracy > 0.95
+    # the octant is independent of Mz: the unit holds (almost) nothing about it
+    assert told.loc[("octant", "SOM unit")].I < 0.05
+    blind = D.state_information(_samples(informative=False), p).set_index(["target", "source"])
+    assert blind.loc[("yaw_sign", "SOM unit")].I < 0.02
+    assert blind.loc[("yaw_sign", "raw torques")].accuracy < 0.65
+    with pytest.raises(ValueError, match="sensing_samples"):
+        D.state_information(pd.DataFrame({"Mx": [0.0]}), p)
+    with pytest.raises(ValueError, match="too few"):
+        D.state_information(_samples(n_trials=1, steps=5), p)
+
+
+def test_angle_segment_occupancy_counts_the_location_yaw():
+    df = pd.DataFrame({"loc_yaw": [-6.0, 0.0, 0.0, 5.0]})
+    occ = D.angle_segment_occupancy(df)
+    assert occ.tolist() == [0.25, 0.5, 0.25]
+
+
+def test_table_coverage():
+    q = QLearner(3, 2)
+    q.N_[:] = [[4, 0], [2, 2], [0, 0]]
+    q.Q_[:] = [[-1, 0], [-3, -2], [0, 0]]
+    cov = D.table_coverage(q)
+    assert cov["states_visited"] == 2 and cov["updates"] == 8
+    assert cov["updates_per_entry_mean"] == pytest.approx(2.0)
+    assert cov["untried_share"] == pytest.approx(0.25)
+    assert cov["median_max_q"] == pytest.approx(-1.0)
+
+
+# ---------------------------------------------------------------------------- the learner
+def test_som_features_scale_their_inputs():
+    cb = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]] + [[9.0, 9, 9]] * 21)
+    som = SOM(6, 4, topology="hexa").set_codebook(cb)
+    raw = SOMFeatures(som)
+    # raw: a small Mz is outweighed by Mx; scaled by 1/10 on Mz it is not
+    x = np.array([0.4, 0.0, 0.08])
+    assert raw(x) == 0
+    scaled = SOMFeatures(som, center=[0, 0, 0], scale=[1.0, 1.0, 0.1])
+    assert scaled(x) == 1
+    assert np.allclose(scaled.transform(x), [0.4, 0.0, 0.8])
+    with pytest.raises(ValueError, match="scale"):
+        SOMFeatures(som, scale=[1.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match="3 numbers"):
+        scaled([0.1, 0.2])
+
+
+def test_learning_rate_rules():
+    q = QLearner(2, 2, alpha0=0.5, tau=300)
+    assert q.learning_rate(0, 0) == pytest.approx(learning_rate(0.5, 300, 1))
+    q.update(0, 0, -1.0, 1, False)
+    assert q.learning_rate(0, 0) == pytest.approx(0.5 * 300 / 302)   # Eq. 3.16, second update
+    t = QLearner(2, 2, alpha0=0.5, alpha_rule="trial", alpha_min=0.1, beta=0.9)
+    assert t.learning_rate(0, 0) == pytest.approx(0.5)
+    t.trials_ = 10
+    assert t.learning_rate(1, 1) == pytest.approx(0.1 + 0.4 * 0.9 ** 10)   # Eq. 3.18
+    t.update(1, 1, -1.0, None, True)
+    assert t.Q_[1, 1] == pytest.approx(-(0.1 + 0.4 * 0.9 ** 10))
+    with pytest.raises(ValueError, match="alpha_rule"):
+        QLearner(2, 2, alpha_rule="visits")
+    with pytest.raises(ValueError, match="alpha_min"):
+        QLearner(2, 2, alpha_rule="trial", alpha_min=0.9)
+
+
+class _Env:
+    """A two-step chain that always times out: states 0 -> 1 -> 0 ..."""
+
+    n_actions = 2
+    timeout = 2.0
+    action_frame = "hole"
+
+    class scene:
+        @staticmethod
+        def as_dict():
+            return {}
+
+    def reset(self, seed=None):
+        self.t = 0
+        return {"s": 0}, {"success": False}
+
+    def step(self, a):
+        self.t += 1
+        info = {"success": False, "start_offset": (0.0, 0.0), "start_yaw_deg": 0.0,
+                "steps": self.t, "time": float(self.t), "false_alarms": 0}
+        return {"s": self.t % 2}, -1.0, False, self.t >= 2, info
+
+
+class _State:
+    n_states = 2
+
+    def __call__(self, obs):
+        return obs["s"]
+
+
+@pytest.mark.parametrize("terminal", [False, True])
+def test_timeout_terminal_stops_the_bootstrap(terminal):
+    q = QLearner(2, 2)
+    q.Q_[0] = -10.0     # a bootstrap from state 0 shows up in the last update
+    run_trials(_Env(), _State(), LearningPolicy(q), 1, seed=0, progress=False,
+               timeout_terminal=terminal)
+    # step 2 was taken in state 1 and ended the trial in state 0
+    a = int(np.flatnonzero(q.N_[1])[0])
+    # Q(0, .) is changed only by step 1, before step 2 bootstraps from it
+    alpha = learning_rate(0.5, 300, 1)
+    expected = alpha * (-1.0 if terminal else -1.0 + q.Q_[0].max())
+    assert q.Q_[1, a] == pytest.approx(expected)
+
+
+# ---------------------------------------------------------------------------- MuJoCo checks
+@pytest.fixture(scope="module")
+def square_env():
+    from replica.zebra import PegInHoleEnv, Scene
+    return PegInHoleEnv(Scene(peg="square"), timeout=30.0)
+
+
+def test_oracle_policy_inserts_the_square(square_env):
+    """The actions and the physics can do it: the oracle inserts every square trial."""
+    log = run_trials(square_env, None, D.oracle_policy(), 4, seed=5, progress=False)
+    assert log.success.all(), log
+    assert (log.time <= 20.0).all()
+
+
+def test_the_angle_segment_moves_and_the_oracle_state_tells_the_action(square_env):
+    """Catches an aliased angle feature: with random actions the rotation estimate leaves the
+    middle segment, and the Markov control state takes more than one value per trial."""
+    s = D.sensing_samples(square_env, 3, seed=2)
+    occ = D.angle_segment_occupancy(s)
+    assert occ[1] < 0.97, occ
+    oracle = D.OracleState(square_env)
+    assert oracle.n_states == 27
+    obs, _ = square_env.reset(seed=3, options={"offset": (-0.002, 0.0), "yaw_error_deg": 5.0})
+    # towards the hole is +x (octant 0); the yaw error is above the tolerance (row 2)
+    assert oracle(obs) == 2 * 9 + 0
+    assert math.isfinite(square_env.cell.true_yaw_error_deg())
