@@ -262,8 +262,14 @@ for text in [
     "Tmin = 0.5 and beta = 0.992 per trial are chapter 3's (Sect. 3.5.3), and the learning "
     "rate follows chapter 3's Eq. 3.16 per state-action pair (chapter 5 says Eq. 3.18 without "
     "its parameters; QLearner(alpha_rule='trial') is that reading).",
-    "A trial cut off by its timeout ends the return (no bootstrap from its last state): the "
-    "thesis's reason for no discount is that the timeout bounds the reinforcement.",
+    "A trial cut off by its timeout is not terminal: its last step bootstraps from the state "
+    "it reached (the state holds no clock; a terminal timeout would rate the last step of a "
+    "failed trial like that of a success). The thesis's bounded reinforcement argues for no "
+    "discount, not for a terminal timeout.",
+    "The exploration area is a square of half-width 5 mm about the start: the thesis's '5 mm "
+    "square ... to absolutely ensure that the goal is within' a 3 mm uncertainty holds only "
+    "for a half-width of at least 3 mm, and with a 2.5 mm half-width an oracle policy fails "
+    "from starts beyond it.",
     "The SOM's input is the three torques standardised per channel (mean and standard "
     "deviation of its training vectors, kept with the codebook); the thesis leaves the "
     "scaling open, and raw torques let Mz, a tenth of Mx's and My's spread, barely move the "

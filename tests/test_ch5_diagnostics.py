@@ -205,3 +205,14 @@ def test_the_angle_segment_moves_and_the_oracle_state_tells_the_action(square_en
     # towards the hole is +x (octant 0); the yaw error is above the tolerance (row 2)
     assert oracle(obs) == 2 * 9 + 0
     assert math.isfinite(square_env.cell.true_yaw_error_deg())
+
+
+def test_torque_map_shows_the_yaw_error_in_mz():
+    """Centred over the hole and turned, the square rests on its corners and the torque about
+    the hole axis has the sign of the yaw error (the signal the learner needs to turn the
+    right way); the contacts are reported with it."""
+    m = D.torque_map("square", [0.0], [-2.0, 2.0], directions_deg=(0.0,))
+    assert not m.inserted.any()
+    assert (m.n_contacts > 0).all()
+    neg, pos = m.sort_values("yaw").Mz.to_numpy()
+    assert neg < -1e-3 < 1e-3 < pos

@@ -123,11 +123,13 @@ def _captured(cell, offset, yaw=0.0, cycles=8):
                                             ("square", (0.0, 0.0), 1.0)])
 def test_broken_edge_and_damping_control_capture_the_peg(peg, offset, yaw):
     """Beyond the clearance but on the broken edge, the held normal force pushes the peg
-    sideways (or turns it) into the hole; a sharp edge or a stiff controller does not."""
+    sideways (or turns it) into the hole; a sharp edge, or a stiff controller holding a
+    stiffly grasped peg, does not. (With the compliant grasp the peg's own tilt in the
+    fingers can carry it over the edge even under a stiff controller.)"""
     assert _captured(Cell(Scene(peg=peg)), offset, yaw)
     assert not _captured(Cell(Scene(peg=peg, edge_break=0.0)), offset, yaw)
     stiff = ControlParams(tangential_gain=0.0, rotational_gain=0.0)
-    assert not _captured(Cell(Scene(peg=peg), stiff), offset, yaw)
+    assert not _captured(Cell(Scene(peg=peg, grasp_stiffness=50.0), stiff), offset, yaw)
 
 
 def _enters(cell, offset):
@@ -175,6 +177,26 @@ def test_sliding_holds_the_normal_force(cells, peg):
     fz = tr["filtered"][tr["phase"] == "act", 2]
     target = cell.control.force_setpoint
     assert target == pytest.approx(-0.15 * KGF)
+    # the compliantly grasped peg rocks in the fingers as friction tilts it, and the force
+    # loop follows with a lag: the set force holds on average, and the swings stay near the
+    # contact-gained threshold, far from the contact-lost one (no false "hole found")
+    assert np.mean(fz) == pytest.approx(target, rel=0.08)
+    assert np.all(fz < cell.control.contact_gained + 0.1 * abs(target))
+
+
+@pytest.mark.parametrize("peg", sorted(PEGS))
+def test_sliding_holds_the_normal_force_tightly_with_a_stiff_grasp(peg):
+    cell = Cell(Scene(peg=peg, grasp_stiffness=50.0))
+    cell.reset(offset=(0.002, 0.0015))
+    assert cell.approach() is False
+    cell.pause()
+    cell.record = True
+    for direction in (180.0, 225.0, 90.0, 0.0):
+        assert cell.compliant_move(direction).contact
+        cell.pause()
+    tr = cell.trace.arrays()
+    fz = tr["filtered"][tr["phase"] == "act", 2]
+    target = cell.control.force_setpoint
     assert np.mean(fz) == pytest.approx(target, rel=0.05)
     assert np.all(np.abs(fz - target) < 0.2 * abs(target))
 
@@ -210,8 +232,19 @@ def test_location_estimate_accumulates_commanded_motion(cells):
     assert cell.location[1] < cell.control.step_length
     cell.compliant_move(180.0)
     np.testing.assert_allclose(cell.location[:2], [-0.001, 0.001], atol=2e-4)
-    # the true motion follows the command
-    np.testing.assert_allclose(cell.peg_offset()[:2], [0.002, 0.0] + cell.location[:2],
+    # the true motion follows the command, but for the peg's tilt in the compliant grasp:
+    # sliding friction (0.35 x 1.47 N) 40 mm below the grasp's pivot tilts it by at most
+    # 0.51 N x 0.04 m / k, which moves the tip back by up to 0.04 m times that angle
+    k = cell.scene.grasp_stiffness
+    lag = 0.35 * abs(cell.control.force_setpoint) * 0.04 ** 2 / k
+    err = np.linalg.norm(cell.peg_offset()[:2] - ([0.002, 0.0] + cell.location[:2]))
+    assert err < lag + 1.5e-4
+    stiff = Cell(Scene(peg="cylinder", grasp_stiffness=50.0))
+    stiff.reset(offset=(0.002, 0.0))
+    stiff.approach()
+    stiff.compliant_move(90.0)
+    stiff.compliant_move(180.0)
+    np.testing.assert_allclose(stiff.peg_offset()[:2], [0.002, 0.0] + stiff.location[:2],
                                atol=1.5e-4)
 
 
@@ -219,7 +252,7 @@ def test_exploration_stops_at_the_area_border(cells):
     cell = cells["cylinder"]
     cell.reset(offset=(0.004, 0.0))
     cell.approach()
-    for _ in range(4):
+    for _ in range(round(cell.control.explore_half_width / cell.control.step_length) + 2):
         cell.compliant_move(0.0)
     assert cell.location[0] <= cell.control.explore_half_width + 1e-9
     assert cell.location[0] > cell.control.explore_half_width - 0.0003

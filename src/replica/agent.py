@@ -137,7 +137,7 @@ class LocationRegions:
     motion estimate lies in.
 
     The plane is cut at ``thresholds`` (m) on x and on y (thesis: -2 and +2 mm, 9 regions in
-    the 5 mm exploration square); for pegs that are not round the rotation is cut into
+    the exploration square); for pegs that are not round the rotation is cut into
     ``n_angle_segments`` equal segments over ``+-angle_range_deg`` (thesis: 3 over +-14
     degrees). Region number ``(angle * ny + iy) * nx + ix``.
 

@@ -218,9 +218,11 @@ def _env(peg, timeout, hole_xy=None, hole_yaw_deg=0.0):
 #: the learner's settings beyond the thesis's printed ones (Tmax = 75, gamma = 1, reward -1):
 #: chapter 3's alpha0 = 0.5, tau = 300, Tmin = 0.5, beta = 0.992 and Eq. 3.16 per pair
 LEARNER: dict = {}
-#: a trial cut off by its timeout ends the return: the thesis argues for no discount because
-#: "the maximum reinforcement is bounded" by the timeout (Sect. 5.2.4)
-TIMEOUT_TERMINAL = True
+#: whether a trial cut off by its timeout ends the return. It does not: the state holds no
+#: clock, so the last step of a timed-out trial bootstraps like any other (a terminal timeout
+#: would give it the target -1 of a successful last step). The thesis's "the maximum
+#: reinforcement is bounded" (Sect. 5.2.4) argues for no discount, not for a terminal timeout.
+TIMEOUT_TERMINAL = False
 
 
 def _learner(perception, peg) -> QLearner:

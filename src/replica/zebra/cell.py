@@ -65,7 +65,10 @@ class ControlParams:
     guarded_speed: float = 0.005          # m/s
     standoff: float = 0.002               # the nominal goal lies this far above the surface (m)
     insertion_depth: float = 0.010        # the hole is found after this free fall (thesis)
-    explore_half_width: float = 0.0025    # the 5 mm exploration square (thesis)
+    # the exploration square, "a 5 mm square ... to absolutely ensure that the goal is
+    # within" it under a 3 mm uncertainty (thesis): only a half-width of at least 3 mm does,
+    # so "5 mm" is read as the half-width
+    explore_half_width: float = 0.005
     explore_half_angle_deg: float = 14.0  # the +-14 degree exploration range (thesis)
     force_gain: float = 1e-3              # m/s per N of normal force error
     # Damping control (Fig. 5.11): "low" gains on the tangential axes, chosen as the largest
