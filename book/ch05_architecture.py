@@ -447,6 +447,16 @@ cover.append({"run": "square, Markov state", "trials": len(mk_log),
               "states": mk_learner.n_states, **diag.table_coverage(mk_learner)})
 coverage = pd.DataFrame(cover)
 replica.figures.save(coverage, "ch5.3-coverage")
+for o in oracle.itertuples(index=False):
+    claims.control(f"oracle policy, {o.peg}: inserted within 30 s (%)", round(o[3], 1),
+                   note=f"{o.trials} trials; knows the true offset and yaw error")
+claims.control("Markov-state learner, square: last block within 30 s (%)",
+               round(float(markov.success.iloc[-1]), 1),
+               note=f"{len(mk_log)} trials, blocks of {mk_block}; 27 states from the truth")
+for info_row in info[(info.source == "unit x region") & (info.variant == "model")].itertuples():
+    claims.control(f"I(unit x region; {info_row.target}) / H, {info_row.peg} (%)",
+                   round(100 * info_row.I / info_row.H, 1),
+                   note=f"{info_row.n} perceptions of random trials, plug-in estimate")
 display(oracle.round(1), markov.round(1), coverage.round(2))
 
 # %% [markdown]

@@ -130,6 +130,23 @@ def test_ledger_and_reproduction_report(project):
     assert "old" not in readme and "| 3 | 2 | 1 | 1 | 4 |" in readme and readme.endswith("rest\n")
 
 
+def test_controls_are_reported_apart_from_the_claims(project):
+    run = figures.begin("ch05_architecture", mode="full", seed=0)
+    claims.record("c3.1-a", 16.42)
+    claims.control("oracle policy, square, 30 s (%)", 100.0, note="knows the offset | yaw")
+    with pytest.raises(TypeError, match="number or a string"):
+        claims.control("x", True)
+    with pytest.raises(ValueError, match="non-finite"):
+        claims.control("x", float("inf"))
+    with pytest.raises(ValueError, match="non-empty"):
+        claims.control(" ", 1.0)
+    ledger = claims.build_ledger(run.out)
+    assert "oracle" not in " ".join(ledger["id"])          # not a thesis claim
+    text = claims.write_reproduction(run.out, project / "REPRODUCTION.md")
+    assert "## Controls beyond the thesis" in text
+    assert "| oracle policy, square, 30 s (%) | 100 | full | knows the offset / yaw |" in text
+
+
 def test_records_of_an_unknown_claim_break_the_ledger(project):
     run = figures.begin("ch03_learning", mode="smoke", seed=0)
     (run.out / "claims").mkdir(parents=True, exist_ok=True)
@@ -143,3 +160,11 @@ def test_no_open_run():
     figures._current = None
     with pytest.raises(RuntimeError, match="begin"):
         figures.current()
+
+
+def test_the_project_claims_table_is_the_thesis_ledger(shared_dir):
+    """data/thesis_claims.csv is a verbatim copy of the shared thesis ledger: thesis values
+    and tolerances are never edited in the project."""
+    from .conftest import PROJECT
+    ours = (PROJECT / "data" / "thesis_claims.csv").read_bytes()
+    assert ours == (shared_dir / "thesis" / "claims.csv").read_bytes()

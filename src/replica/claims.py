@@ -30,7 +30,8 @@ import pandas as pd
 
 from .figures import BookRun, current, project_root
 
-__all__ = ["record", "assume", "thesis_claims", "verdict", "build_ledger", "write_reproduction"]
+__all__ = ["record", "assume", "control", "thesis_claims", "verdict", "build_ledger",
+           "write_reproduction"]
 
 VERDICTS = ("reproduced", "deviates", "not-run")
 ORDER_OF_MAGNITUDE = 10**0.5
@@ -105,6 +106,30 @@ def assume(text: str, *, run: BookRun | None = None) -> None:
     if text not in data["assumptions"]:
         data["assumptions"].append(text)
     _store(run, data)
+
+
+def control(name: str, value, *, note: str = "", run: BookRun | None = None) -> None:
+    """Record a measurement beyond the thesis (a control experiment, such as an oracle
+    policy's success rate): listed in ``REPRODUCTION.md`` under "Controls beyond the thesis",
+    never joined with the thesis's claims and never given a verdict."""
+    if not (isinstance(name, str) and name.strip()):
+        raise ValueError(f"name must be a non-empty string, got {name!r}")
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise TypeError(f"control {name!r} needs a number or a string, got {value!r}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError(f"control {name!r} has a non-finite value {value!r}")
+    run = run or current()
+    data = _load(run)
+    data.setdefault("controls", {})[name] = {"value": value, "mode": run.mode,
+                                             "seed": run.seed, "note": note}
+    _store(run, data)
+
+
+def _all_controls(root: Path) -> dict:
+    out = {}
+    for p in sorted((root / "claims").glob("*.json")):
+        out.update(json.loads(p.read_text()).get("controls", {}))
+    return out
 
 
 def _is_number(text) -> bool:
@@ -243,6 +268,15 @@ def write_reproduction(root: str | os.PathLike, path: str | os.PathLike) -> str:
             out += [f"- **{r.id}** (thesis {r.thesis}, replica {r.replica}): "
                     f"{r.note or 'no explanation recorded'}" for r in dev.itertuples()]
             out.append("")
+    controls = _all_controls(root)
+    if controls:
+        out += ["## Controls beyond the thesis", "",
+                "Measurements that bound what the replica's parts can do (not thesis claims, "
+                "no verdict).", "", "| control | value | mode | note |", "|---|---:|---|---|"]
+        for name, c in controls.items():
+            note = str(c["note"]).replace("|", "/").replace("\n", " ")
+            out.append(f"| {name} | {_fmt(c['value'])} | {c['mode']} | {note} |")
+        out.append("")
     nb_assumptions = {k: v for k, v in assumptions.items() if v}
     if nb_assumptions:
         out += ["## Assumptions", ""]
