@@ -370,6 +370,35 @@ replica.figures.save(plotting.success_vs_time(ch5.figure_5_35(mode, seed),
 plt.close("all")
 
 # %% [markdown]
+# ### Over seeds
+#
+# The thesis reports one run per peg. Here each learning run is repeated with
+# `Scale.n_seeds` seeds, each with its own SOM data and map: success per 500 trials (within
+# the learning timeout) of every seed, their mean and one standard deviation, the thesis's
+# values on the same axes; then the learnt controllers of every seed against the random one.
+
+# %%
+seed_runs = {name: ch5.learning_seeds(name, mode, block=min(500, n_trials),
+                                      within=sc5.cyl_timeout if name == "cylinder"
+                                      else sc5.poly_timeout)
+             for name, n_trials in (("cylinder", sc5.cyl_trials), ("square", sc5.sq_trials),
+                                    ("triangle", sc5.tri_trials))}
+thesis_marks = {"cylinder": [(1, min(500, sc5.cyl_trials), 38),
+                             (max(1, sc5.cyl_trials - 499), sc5.cyl_trials, 93)],
+                "square": [(max(1, sc5.sq_trials - 499), sc5.sq_trials, 80)],
+                "triangle": [(max(1, sc5.tri_trials - 499), sc5.tri_trials, 60)]}
+replica.figures.save(plotting.seed_curves(seed_runs, thesis_marks,
+                                          "learning over seeds (per 500 trials)"),
+                     "ch5.3-seeds")
+replica.figures.save(pd.concat(seed_runs, names=["run"]).reset_index(level=0),
+                     "ch5.3-seeds")
+seed_evals = ch5.seed_evaluations(mode)
+replica.figures.save(seed_evals, "ch5.3-seed-evaluations")
+plt.close("all")
+seed_evals.groupby("evaluation")[["learnt", "learnt_short", "random", "random_short"]].agg(
+    ["mean", "std"]).round(1)
+
+# %% [markdown]
 # ### Beyond the thesis: the learnt cylinder policy as a map, and the trial logs
 
 # %%

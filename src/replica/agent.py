@@ -16,7 +16,8 @@ Each perception-action cycle of a trial (Sect. 5.3.1) goes through:
    square and the triangle);
 5. *state-action learning* (:class:`QLearner`): a look-up table of Q-values initialised to zero,
    updated by Eq. 3.13 with the action-penalty reward -1 and no discount, learning rate by
-   Eq. 3.16 (or Eq. 3.18 per trial), Boltzmann choice (Eq. 3.17) at the temperature of Eq. 3.18 from Tmax = 75;
+   Eq. 3.16 (or Eq. 3.18 per trial), Boltzmann choice (Eq. 3.17) at the temperature of
+   Eq. 3.18 from Tmax = 75;
 6. *control*: the compliant-motion primitives of :class:`replica.zebra.PegInHoleEnv` (8
    directions; plus 2 rotations for the square and the triangle).
 

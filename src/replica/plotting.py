@@ -6,7 +6,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 __all__ = ["som_grid", "class_densities_1d", "data_and_maps_2d", "thesis_vs_replica",
-           "torque_map", "information_bars"]
+           "torque_map", "information_bars", "seed_curves"]
 
 CLASS_COLOURS = ("tab:blue", "tab:orange")
 
@@ -543,6 +543,36 @@ def information_bars(table, title=None) -> plt.Figure:
         ax.set(title=target.replace("_", " "), ylim=(0, 1))
         ax.legend(fontsize=7)
     axes[0].set_ylabel("I / H (share of the entropy removed)")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def seed_curves(curves: dict, thesis: dict | None = None, title=None) -> plt.Figure:
+    """Learning curves over seeds (:func:`replica.experiments.ch5.learning_seeds`): one panel
+    per run, each seed's per-block success as a thin line, their mean with a band of one
+    standard deviation, and the thesis's values (``thesis``: run -> list of (first trial,
+    last trial, per cent)) as horizontal segments on the same axes."""
+    fig, axes = plt.subplots(1, len(curves), figsize=(4.6 * len(curves), 3.3), sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, (name, df) in zip(axes, curves.items()):
+        mid = lambda d: (d.first_trial + d.last_trial) / 2
+        per_seed = df[~df.seed.isin(["mean", "std"])]
+        for _, d in per_seed.groupby("seed"):
+            ax.plot(mid(d), d.success, color="0.6", lw=0.8)
+        m = df[df.seed == "mean"].reset_index(drop=True)
+        sd = df[df.seed == "std"].reset_index(drop=True)["success"].fillna(0.0)
+        ax.plot(mid(m), m.success, "-o", ms=3, color="tab:blue",
+                label=f"mean of {per_seed.seed.nunique()} seeds")
+        ax.fill_between(mid(m), m.success - sd, m.success + sd, color="tab:blue", alpha=0.2)
+        for a, b, v in (thesis or {}).get(name, []):
+            ax.plot([a, b], [v, v], color="tab:red", lw=2, alpha=0.7)
+        if (thesis or {}).get(name):
+            ax.plot([], [], color="tab:red", lw=2, alpha=0.7, label="thesis")
+        ax.set(title=name, xlabel="trial", ylim=(0, 100))
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("successful insertions (%)")
     if title:
         fig.suptitle(title)
     fig.tight_layout()

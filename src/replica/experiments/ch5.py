@@ -81,7 +81,8 @@ __all__ = ["Scale", "SCALES", "scale", "SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_H
            "figure_5_16", "figure_5_17", "figure_5_19", "figure_5_20", "figure_5_22",
            "figure_5_23", "figure_5_24", "figure_5_25", "figure_5_26", "figure_5_28",
            "figure_5_29", "figure_5_30", "figure_5_31", "figure_5_32", "figure_5_33",
-           "figure_5_34", "figure_5_35", "cylinder_seeds", "trial_logs", "claims", "projection"]
+           "figure_5_34", "figure_5_35", "cylinder_seeds", "learning_seeds", "seed_evaluations",
+           "trial_logs", "claims", "projection", "SEED_RUNS", "SEED_EVALS"]
 
 #: Sect. 5.3.1: 150,000 steps (alpha 0.1, radius 4), then 1,500,000 (alpha 0.05, radius 2)
 SOM_PHASES = ((150_000, 0.1, 4.0), (1_500_000, 0.05, 2.0))
@@ -121,7 +122,7 @@ class Scale:
     poly_timeout: float = 30.0          # square and triangle learning (failed rated 30 s)
     long_trials: int = 100              # Figs. 5.26/5.32/5.35, per controller (thesis 1,000)
     long_timeout: float = 210.0
-    n_cyl_seeds: int = 1                # learning curves of the cylinder over seeds
+    n_seeds: int = 3                    # seeds of the learning runs and learnt evaluations
     chunk: int = 50                     # trials per evaluation task
     checkpoint_every: int = 100
 
@@ -138,11 +139,11 @@ SCALES = {
                    cyl_long_trials=2, cyl_long_timeout=5.0, sq_trials=2, tri_trials=2,
                    trisq_trials=2,
                    poly_timeout=4.0, long_trials=2, long_timeout=5.0, chunk=1,
-                   checkpoint_every=2),
+                   checkpoint_every=2, n_seeds=2),
     "quick": Scale(som_vectors=4000, cyl_trials=100, cyl_transfer_trials=20,
                    cyl_retrain_trials=40, cyl_long_trials=16, cyl_long_timeout=30.0,
                    sq_trials=50, tri_trials=50, trisq_trials=25, long_trials=12,
-                   long_timeout=60.0, chunk=10, checkpoint_every=20),
+                   long_timeout=60.0, chunk=10, checkpoint_every=20, n_seeds=1),
     "full": Scale(),
 }
 
@@ -525,18 +526,31 @@ def tasks(mode: str, seed: int = 0) -> list[tuple]:
         for c in range(_n_chunks(sc, name)):
             cnt = min(sc.chunk, n - c * sc.chunk)
             out.append((("eval", name, c), deps, cnt * timeout * 0.95))
-    for s in range(1, sc.n_cyl_seeds):
-        out.append((("seed", s), (), sc.cyl_trials * sc.cyl_timeout * 0.95))
+    # the other seeds: their own SOM data and maps, the three learning runs and the learnt
+    # controllers' long evaluations (the random controllers and the transfer tests stay with
+    # the first seed); key ("seed", s, *key) runs key with seed s
+    primary = {k: (d, c) for k, d, c in out}
+    keep = {("som_data", p) for p in PEGS} | {("som", p) for p in PEGS} | {
+        ("learn", n) for n in SEED_RUNS}
+    keep |= {k for k in primary if k[0] == "eval" and k[1] in SEED_EVALS}
+    for s in range(1, sc.n_seeds):
+        for k in sorted(keep):
+            d, c = primary[k]
+            out.append((("seed", s, *k), tuple(("seed", s, *dk) for dk in d), c))
     return out
 
 
-def _seed_task(s, mode, progress=False):
-    learning_run("cylinder", mode, s, progress=progress)
+#: the learning runs and learnt evaluations repeated over seeds (Scale.n_seeds)
+SEED_RUNS = ("cylinder", "square", "triangle")
+SEED_EVALS = ("cyl_learnt_long", "sq_learnt_long", "tri_learnt_long")
 
 
 def _run_task(key, mode, seed):
     t0 = time.time()
     kind = key[0]
+    if kind == "seed":
+        _, wall = _run_task(tuple(key[2:]), mode, int(key[1]))
+        return key, wall
     if kind == "som_data":
         _som_data_task(key[1], mode, seed)
     elif kind == "som":
@@ -547,8 +561,6 @@ def _run_task(key, mode, seed):
         _retrain_task(mode, seed)
     elif kind == "eval":
         _eval_chunk_task(key[1], key[2], mode, seed)
-    elif kind == "seed":
-        _seed_task(key[1], mode)
     else:
         raise ValueError(f"unknown task {key!r}")
     return key, time.time() - t0
@@ -840,17 +852,56 @@ def figure_5_35(mode: str, seed: int = 0) -> pd.DataFrame:
                            sc.long_timeout)
 
 
-def cylinder_seeds(mode: str, seeds=None) -> pd.DataFrame:
-    """The cylinder's success per 100 learning trials for several seeds (each with its own
-    SOM data and map): columns ``seed``, ``first_trial``, ``last_trial``, ``success``. Seeds
-    default to ``range(n_cyl_seeds)`` of the mode's scale."""
-    seeds = range(scale(mode).n_cyl_seeds) if seeds is None else seeds
+def learning_seeds(name: str, mode: str, seeds=None, block: int = 500,
+                   within: float | None = None) -> pd.DataFrame:
+    """The success per ``block`` learning trials of run ``name`` for several seeds (each with
+    its own SOM data and map), with their mean and standard deviation: columns ``seed``
+    (``"mean"``/``"std"`` rows after the seeds' own), ``first_trial``, ``last_trial``,
+    ``success``. Seeds default to ``range(n_seeds)`` of the mode's scale."""
+    if name not in LEARNING:
+        raise ValueError(f"unknown learning run {name!r}; expected one of {sorted(LEARNING)}")
+    seeds = range(scale(mode).n_seeds) if seeds is None else seeds
     out = []
     for s in seeds:
-        b = success_per_block(learning_run("cylinder", mode, int(s)).log)
-        b.insert(0, "seed", int(s))
+        log = learning_run(name, mode, int(s), progress=False).log
+        b = success_per_block(log, block=min(block, len(log)), within=within)
+        b.insert(0, "seed", str(int(s)))
         out.append(b)
-    return pd.concat(out, ignore_index=True)
+    df = pd.concat(out, ignore_index=True)
+    stats = df.groupby(["first_trial", "last_trial"])["success"].agg(["mean", "std"])
+    for stat in ("mean", "std"):
+        df = pd.concat([df, stats[stat].rename("success").reset_index().assign(seed=stat)],
+                       ignore_index=True)
+    return df[["seed", "first_trial", "last_trial", "success"]]
+
+
+def cylinder_seeds(mode: str, seeds=None) -> pd.DataFrame:
+    """The cylinder's success per 100 learning trials for several seeds: columns ``seed``,
+    ``first_trial``, ``last_trial``, ``success`` (:func:`learning_seeds` without the
+    summary rows)."""
+    df = learning_seeds("cylinder", mode, seeds, block=100)
+    return df[~df.seed.isin(["mean", "std"])].astype({"seed": int}).reset_index(drop=True)
+
+
+def seed_evaluations(mode: str, seeds=None) -> pd.DataFrame:
+    """Per seed, the learnt controllers' success (learning off) within the evaluation
+    timeout and within the learning timeout, beside the random controller's (evaluated with
+    the first seed; each seed draws its own starts): columns ``evaluation``, ``seed``,
+    ``learnt``, ``learnt_short``, ``random``, ``random_short`` (per cent)."""
+    sc = scale(mode)
+    seeds = range(sc.n_seeds) if seeds is None else seeds
+    rows = []
+    for name in SEED_EVALS:
+        peg, _, _, _, timeout, _, _ = _evaluations(sc)[name]
+        short = sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout
+        rnd = evaluation(name.replace("learnt", "random"), mode, 0)
+        for s in seeds:
+            ev = evaluation(name, mode, int(s))
+            rows.append({"evaluation": name, "seed": int(s), "timeout": timeout,
+                         "learnt": success_rate(ev), "learnt_short": success_rate(ev, short),
+                         "random": success_rate(rnd),
+                         "random_short": success_rate(rnd, short)})
+    return pd.DataFrame(rows)
 
 
 def trial_logs(mode: str, seed: int = 0) -> dict[str, pd.DataFrame]:
