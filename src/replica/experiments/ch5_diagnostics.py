@@ -313,11 +313,12 @@ SCALES = {
 }
 
 #: the cell variants compared: the chapter's model, and the earlier one (a stiff grasp, raw
-#: torques into the map, 1-degree rotation steps)
+#: torques into the map, 1-degree rotation steps, a +-2.5 mm exploration square)
 VARIANTS = {
-    "model": {"grasp_stiffness": None, "step_angle_deg": None, "scaling": "standardised"},
+    "model": {"grasp_stiffness": None, "step_angle_deg": None, "explore_half_width": None,
+              "scaling": "standardised"},
     "stiff grasp, raw map, 1 degree": {"grasp_stiffness": 50.0, "step_angle_deg": 1.0,
-                                       "scaling": "raw"},
+                                       "explore_half_width": 0.0025, "scaling": "raw"},
 }
 
 
@@ -334,8 +335,8 @@ def _variant_env(peg: str, variant: str, timeout: float):
     v = VARIANTS[variant]
     scene = Scene(peg=peg) if v["grasp_stiffness"] is None else Scene(
         peg=peg, grasp_stiffness=v["grasp_stiffness"])
-    control = ControlParams() if v["step_angle_deg"] is None else ControlParams(
-        step_angle_deg=v["step_angle_deg"])
+    ctl = {k: v[k] for k in ("step_angle_deg", "explore_half_width") if v[k] is not None}
+    control = ControlParams(**ctl)
     frame = "base" if peg == "cylinder" else "hole"
     return PegInHoleEnv(scene, control, timeout=timeout, action_frame=frame)
 
@@ -354,7 +355,8 @@ def variant_samples(peg: str, variant: str, mode: str, seed: int = 0) -> pd.Data
     """:func:`sensing_samples` of random trials (20 s timeout, cached) of ``peg`` in a cell
     variant of :data:`VARIANTS`."""
     sc = scale(mode)
-    path = _diag_dir(mode) / f"samples_{peg}_{_tag(variant, sc.info_trials)}_s{seed}.csv"
+    tag = _tag(variant, sorted(VARIANTS[variant].items()), sc.info_trials)
+    path = _diag_dir(mode) / f"samples_{peg}_{tag}_s{seed}.csv"
     if path.is_file():
         return pd.read_csv(path)
     env = _variant_env(peg, variant, 20.0)
