@@ -440,6 +440,20 @@ info.pivot_table(index=["peg", "variant", "target"], columns="source",
                                    "random_success"]].first().round(2))
 
 # %% [markdown]
+# The thesis's maps (Figs. 5.14, 5.22, 5.28) are ordered by the direction of the offset. Per
+# unit of the chapter's map of each peg, over the model's random samples: the circular mean of
+# the direction towards the hole among its hits and its resultant length R (1: one direction;
+# 0: none), and the share of its hits with a positive yaw error.
+
+# %%
+unit_dirs = pd.concat({peg: diag.unit_directions(diag.variant_samples(peg, "model", mode, seed),
+                                                 ch5.state_perception(peg, peg, mode,
+                                                                      seed).features)
+                       for peg in ("cylinder", "square", "triangle")}, names=["peg"])
+replica.figures.save(unit_dirs.reset_index(level=0), "ch5.3-unit-directions")
+unit_dirs.groupby("peg")[["R", "yaw_positive"]].describe().round(2)
+
+# %% [markdown]
 # The torques at rest: the peg put at a known offset and yaw error, brought down by the
 # guarded move and sensed once. With the stiff grasp the peg's face stays flat on the rim and
 # the torque about the hole axis (Mz) hardly depends on the yaw error once the peg is off the

@@ -84,6 +84,18 @@ def test_state_information_finds_a_signal_and_its_absence():
         D.state_information(_samples(n_trials=1, steps=5), p)
 
 
+def test_unit_directions_find_a_unit_per_direction():
+    # unit = sign of Mz; put every positive-Mz sample west of the hole (towards: 0 degrees)
+    df = _samples(informative=True)
+    df["dx"] = np.where(df["Mz"] > 0, -1e-3, 1e-3)
+    df["dy"] = 0.0
+    t = D.unit_directions(df, _Units()).set_index("unit")
+    assert t.loc[1, "direction"] == pytest.approx(0.0, abs=1e-9)
+    assert abs(t.loc[0, "direction"]) == pytest.approx(180.0)
+    assert t.R.tolist() == pytest.approx([1.0, 1.0])
+    assert t.loc[1, "yaw_positive"] == 1.0 and t.loc[0, "yaw_positive"] == 0.0
+
+
 def test_angle_segment_occupancy_counts_the_location_yaw():
     df = pd.DataFrame({"loc_yaw": [-6.0, 0.0, 0.0, 5.0]})
     occ = D.angle_segment_occupancy(df)

@@ -35,7 +35,8 @@ import pandas as pd
 from ..agent import FixedPolicy, LocationRegions, RandomPolicy, towards_hole, trial_streams
 
 __all__ = ["sensing_samples", "state_information", "entropy_bits", "conditional_entropy_bits",
-           "angle_segment_occupancy", "torque_map", "oracle_policy", "OracleState",
+           "angle_segment_occupancy", "unit_directions", "torque_map", "oracle_policy",
+           "OracleState",
            "table_coverage", "offset_octant", "SAMPLE_COLUMNS", "Scale", "SCALES", "scale",
            "VARIANTS", "variant_samples", "variant_perception", "information_table",
            "oracle_rates", "markov_run", "torque_maps", "success_by_start"]
@@ -190,6 +191,29 @@ def state_information(samples: pd.DataFrame, perception=None, *, min_yaw_deg: fl
         acc = _classifier_accuracy(X[m], yy, df["trial"].to_numpy()[m], random_state)
         rows.append({**base, "source": "raw torques", "H_given": np.nan, "I": np.nan,
                      "accuracy": acc})
+    return pd.DataFrame(rows)
+
+
+def unit_directions(samples: pd.DataFrame, features, in_contact: bool = True) -> pd.DataFrame:
+    """How each SOM unit is tied to the direction towards the hole, the ordering the thesis's
+    maps show (Figs. 5.14/5.22/5.28): per unit, its hits, the circular mean of the direction
+    towards the hole among them (degrees, base frame) and the resultant length ``R`` (1: all
+    hits share one direction; 0: none preferred), and the share of its hits with a positive
+    yaw error."""
+    df = samples[samples["Fz"] < -0.05 * 9.80665] if in_contact else samples
+    units = np.array([features(x) for x in df[["Mx", "My", "Mz"]].to_numpy()])
+    ang = np.arctan2(-df["dy"].to_numpy(), -df["dx"].to_numpy())
+    pos = (df["yaw_error"].to_numpy() > 0).astype(float)
+    rows = []
+    for u in range(features.n_features):
+        m = units == u
+        if not m.any():
+            rows.append({"unit": u, "hits": 0, "direction": np.nan, "R": np.nan,
+                         "yaw_positive": np.nan})
+            continue
+        z = np.exp(1j * ang[m]).mean()
+        rows.append({"unit": u, "hits": int(m.sum()), "direction": float(np.degrees(np.angle(z))),
+                     "R": float(abs(z)), "yaw_positive": float(pos[m].mean())})
     return pd.DataFrame(rows)
 
 
