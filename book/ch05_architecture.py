@@ -600,10 +600,12 @@ WHY5["c5.3-order-transfer"] = (
     "the random controller within 30 s")
 notes = {"c5.3-cyl-states": "24 units x 9 regions", "c5.3-sq-states": "24 units x 27 regions",
          "c5.3-sq-qtable": "648 states x 10 actions"}
+undecided = ch5.inconclusive_orders(mode, seed)
 for cid, value in values.items():
     v = value if isinstance(value, bool) else (int(value) if float(value).is_integer()
                                                and cid.endswith(("states", "qtable"))
                                                else round(float(value), 1))
-    claims.record(cid, v, note=notes.get(cid, f"{mode} mode"), why=WHY5)
+    claims.record(cid, v, note=notes.get(cid, f"{mode} mode"), why=WHY5,
+                  inconclusive=undecided.get(cid))
 ledger = claims.build_ledger(run.out)
 ledger[ledger.id.str.startswith("c5.")][["id", "thesis", "replica", "tolerance", "verdict"]]

@@ -121,13 +121,59 @@ def test_ledger_and_reproduction_report(project):
     assert on_disk.set_index("id").loc["c3.1-a", "mode"] == "full"
     assert on_disk.set_index("id").loc["c3.1-o", "note"] == "holds; unused"
     text = claims.write_reproduction(run.out, project / "REPRODUCTION.md")
-    assert "| 3 | 2 | 1 | 1 | 4 |" in text
+    assert "| 3 | 2 | 1 | 0 | 1 | 4 |" in text
     assert "**c3.1-b** (thesis 20, replica 30): too few units" in text
     assert "schedules are not printed" in text
     assert "No claim of chapter 4 has been run yet" in text
     claims.update_readme_summary(project / "README.md", ledger)
     readme = (project / "README.md").read_text()
-    assert "old" not in readme and "| 3 | 2 | 1 | 1 | 4 |" in readme and readme.endswith("rest\n")
+    assert "old" not in readme and "| 3 | 2 | 1 | 0 | 1 | 4 |" in readme
+    assert readme.endswith("rest\n")
+
+
+TIERS = """id,tier,reason
+c3.1-a,printed value,"exact Bayes error, recomputed"
+c3.1-b,experiment,the thesis's run repeated
+c3.5-c,lenient rule,order of magnitude
+c3.1-o,by construction,true by design
+c4.1-x,experiment,later
+c4.5-f,printed value,a formula
+"""
+
+
+def test_tiers_and_inconclusive_verdicts(project):
+    (project / "data" / "claim_tiers.csv").write_text(TIERS)
+    run = figures.begin("ch03_learning", mode="full", seed=0)
+    claims.record("c3.1-a", 16.42)
+    claims.record("c3.1-b", 21.0)
+    claims.record("c3.1-o", True, inconclusive="both learners at the random rate (6.6 = 6.6)")
+    long = "[S0] " * 40
+    claims.record("c4.5-f", long.strip())
+    with pytest.raises(ValueError, match="not an order claim"):
+        claims.record("c3.1-b", 21.0, inconclusive="x")
+    with pytest.raises(ValueError, match="what was compared"):
+        claims.record("c3.1-o", True, inconclusive=" ")
+    ledger = claims.build_ledger(run.out).set_index("id")
+    assert ledger.loc["c3.1-o", "verdict"] == "inconclusive"
+    assert "6.6 = 6.6" in ledger.loc["c3.1-o", "note"]
+    assert ledger.loc["c3.1-a", "tier"] == "printed value"
+    assert ledger.loc["c3.1-a", "tier_reason"] == "exact Bayes error, recomputed"
+    counts = claims.tier_summary(ledger.reset_index())
+    assert counts.loc["experiment", "reproduced"] == 1
+    assert counts.loc["experiment", "not-run"] == 1
+    assert counts.loc["by construction", "inconclusive"] == 1
+    text = claims.write_reproduction(run.out, project / "REPRODUCTION.md")
+    assert "Thesis experiments rerun and reproduced: 1 of 2 (2 of 6 claims over all" in text
+    assert "| experiment | 1 | 0 | 0 | 1 | 2 |" in text
+    assert "Values too long for the table, in full:" in text and f"`{long.strip()}`" in text
+    # a tier file that misses a claim, or names an unknown tier, breaks the ledger
+    (project / "data" / "claim_tiers.csv").write_text(TIERS.replace("c4.1-x,experiment,later\n",
+                                                                    ""))
+    with pytest.raises(ValueError, match="without a tier"):
+        claims.build_ledger(run.out)
+    (project / "data" / "claim_tiers.csv").write_text(TIERS.replace("lenient rule", "vibes"))
+    with pytest.raises(ValueError, match="unknown tiers"):
+        claims.build_ledger(run.out)
 
 
 def test_controls_are_reported_apart_from_the_claims(project):

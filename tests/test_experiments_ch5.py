@@ -69,6 +69,35 @@ def test_analysis_helpers():
     assert cum.probability.iloc[-1] == 0.5 and cum.probability.iloc[3] == 0.25
 
 
+def test_above_chance_uses_the_binomial_error():
+    log = pd.DataFrame({"time": [1.0] * 100, "success": [True] * 30 + [False] * 70})
+    # 30% against a 15% chance: 2 standard errors are 2 * sqrt(0.15 * 0.85 / 100) = 7.1 points
+    assert ch5.above_chance(log, 15.0)
+    assert not ch5.above_chance(log, 25.0)
+    with pytest.raises(ValueError, match="empty"):
+        ch5.above_chance(log.iloc[:0], 10.0)
+
+
+def test_seeds_and_undecided_orders_in_smoke_mode(smoke_cache):
+    sc = ch5.scale("smoke")
+    assert sc.n_seeds == 2
+    keys = {k for k, _, _ in ch5.tasks("smoke", 0)}
+    assert ("seed", 1, "learn", "square") in keys
+    assert ("seed", 1, "som", "triangle") in keys
+    assert not any(k[0] == "seed" and k[2] == "retrain" for k in keys)
+    curves = ch5.learning_seeds("square", "smoke", block=1)
+    assert set(curves.seed) == {"0", "1", "mean", "std"}
+    per = curves[curves.seed.isin(["0", "1"])].pivot(index="first_trial", columns="seed",
+                                                     values="success")
+    mean = curves[curves.seed == "mean"].set_index("first_trial").success
+    assert np.allclose(per.mean(axis=1), mean)
+    ev = ch5.seed_evaluations("smoke")
+    assert set(ev.seed) == {0, 1} and len(ev) == 2 * len(ch5.SEED_EVALS)
+    undecided = ch5.inconclusive_orders("smoke")
+    assert set(undecided) <= {"c5.3-order-tri-random-easier", "c5.3-order-transfer"}
+    assert all(isinstance(v, str) and "random" in v for v in undecided.values())
+
+
 def test_bad_names_fail_clearly():
     with pytest.raises(ValueError, match="mode"):
         ch5.scale("huge")

@@ -14,7 +14,17 @@ thesis table and computes each verdict from the tolerance (never typed by hand):
   ``10**0.5``); *deviates* otherwise;
 * ``order`` claims (a qualitative statement, thesis ``true``): *reproduced* when the replica's
   boolean equals the thesis's;
+* *inconclusive* when the notebook says the comparison cannot decide (an order claim whose
+  two sides are both at chance, or tie exactly: ``record(..., inconclusive="what was
+  compared")``);
 * *not-run* when no value was recorded.
+
+Each claim also carries an *evidence tier* from ``data/claim_tiers.csv`` (the project's own
+reading, kept beside the copy of the thesis's table): *experiment* (the thesis's experiment
+rerun and measured), *printed value* (a number of the thesis recomputed), *by construction*
+(true by how the replica was built), *calibrated* (a model parameter was chosen with this
+number in view) or *lenient rule* (passes only under a loose rule), with a one-line reason.
+The headline count is the *experiment* tier's.
 
 The ledger goes to ``<root>/claims.csv`` and a generated summary, ``REPRODUCTION.md``.
 """
@@ -30,10 +40,11 @@ import pandas as pd
 
 from .figures import BookRun, current, project_root
 
-__all__ = ["record", "assume", "control", "thesis_claims", "verdict", "build_ledger",
-           "write_reproduction"]
+__all__ = ["record", "assume", "control", "thesis_claims", "claim_tiers", "verdict",
+           "build_ledger", "write_reproduction", "tier_summary", "TIERS", "VERDICTS"]
 
-VERDICTS = ("reproduced", "deviates", "not-run")
+VERDICTS = ("reproduced", "deviates", "inconclusive", "not-run")
+TIERS = ("experiment", "printed value", "by construction", "calibrated", "lenient rule")
 ORDER_OF_MAGNITUDE = 10**0.5
 
 
@@ -47,6 +58,23 @@ def thesis_claims(path: str | os.PathLike | None = None) -> pd.DataFrame:
     if df["id"].duplicated().any():
         raise ValueError(f"{path} has duplicated claim ids: "
                          f"{sorted(df.loc[df['id'].duplicated(), 'id'])}")
+    return df
+
+
+def claim_tiers(path: str | os.PathLike | None = None) -> pd.DataFrame:
+    """The evidence tier of every claim (``data/claim_tiers.csv``: id, tier, reason)."""
+    path = Path(path) if path is not None else project_root() / "data" / "claim_tiers.csv"
+    df = pd.read_csv(path, dtype=str, keep_default_na=False)
+    if list(df.columns) != ["id", "tier", "reason"]:
+        raise ValueError(f"{path} must have the columns id, tier, reason; got {list(df.columns)}")
+    bad = sorted(set(df["tier"]) - set(TIERS))
+    if bad:
+        raise ValueError(f"{path}: unknown tiers {bad}; expected one of {list(TIERS)}")
+    if df["id"].duplicated().any():
+        raise ValueError(f"{path} has duplicated ids: {sorted(df.loc[df.id.duplicated(), 'id'])}")
+    if (df["reason"].str.strip() == "").any():
+        raise ValueError(f"{path}: every tier needs a reason; missing for "
+                         f"{sorted(df.loc[df.reason.str.strip() == '', 'id'])}")
     return df
 
 
@@ -67,12 +95,14 @@ def _store(run: BookRun, data: dict) -> None:
 
 
 def record(claim_id: str, value, *, note: str = "", why: dict | None = None,
-           run: BookRun | None = None) -> None:
+           inconclusive: str | None = None, run: BookRun | None = None) -> None:
     """Record the replica's value of one thesis claim in the open book run.
 
     ``value`` is a number for ``exact``/``stat`` claims and a bool for ``order`` claims; ``note``
     says how it was obtained; ``why`` (claim id -> text, the notebook's explanations of where
     and why the replica departs from the thesis) appends the explanation for this claim.
+    ``inconclusive`` (order claims only) says why the comparison cannot decide, e.g. both
+    sides at chance; the verdict is then *inconclusive* whatever the value.
     """
     if why and claim_id in why:
         note = f"{note}; {why[claim_id]}" if note else why[claim_id]
@@ -93,9 +123,18 @@ def record(claim_id: str, value, *, note: str = "", why: dict | None = None,
                 float(value)):
             raise TypeError(f"claim {claim_id} needs a finite number, got {value!r}")
         value = float(value)
+    entry = {"value": value, "mode": run.mode, "seed": run.seed, "note": note}
+    if inconclusive is not None:
+        if kind != "order":
+            raise ValueError(f"claim {claim_id} is not an order claim: only order claims can "
+                             "be inconclusive")
+        if not (isinstance(inconclusive, str) and inconclusive.strip()):
+            raise ValueError("inconclusive must say what was compared (a non-empty string)")
+        entry["inconclusive"] = inconclusive
+        entry["note"] = f"{note}; inconclusive: {inconclusive}" if note else \
+            f"inconclusive: {inconclusive}"
     data = _load(run)
-    data["claims"][claim_id] = {"value": value, "mode": run.mode, "seed": run.seed,
-                                "note": note}
+    data["claims"][claim_id] = entry
     _store(run, data)
 
 
@@ -174,10 +213,25 @@ def _all_records(root: Path) -> tuple[dict, dict]:
     return claims, assumptions
 
 
-def build_ledger(root: str | os.PathLike, thesis_path=None) -> pd.DataFrame:
-    """Join the recorded values under ``root`` with the thesis claims; write ``claims.csv``."""
+def build_ledger(root: str | os.PathLike, thesis_path=None, tiers_path=None) -> pd.DataFrame:
+    """Join the recorded values under ``root`` with the thesis claims and their evidence
+    tiers; write ``claims.csv``. ``tiers_path`` defaults to ``claim_tiers.csv`` beside the
+    thesis table; without that file the tier columns stay empty."""
     root = Path(root)
     table = thesis_claims(thesis_path)
+    if tiers_path is None:
+        base = Path(thesis_path).parent if thesis_path is not None else \
+            project_root() / "data"
+        tiers_path = base / "claim_tiers.csv"
+    tiers = {}
+    if Path(tiers_path).is_file():
+        t = claim_tiers(tiers_path)
+        unknown = sorted(set(t["id"]) - set(table["id"]))
+        missing = sorted(set(table["id"]) - set(t["id"]))
+        if unknown or missing:
+            raise ValueError(f"{tiers_path} does not match the claims: unknown ids {unknown}, "
+                             f"ids without a tier {missing}")
+        tiers = {r.id: (r.tier, r.reason) for r in t.itertuples(index=False)}
     recs, _ = _all_records(root)
     unknown = sorted(set(recs) - set(table["id"]))
     if unknown:
@@ -190,8 +244,11 @@ def build_ledger(root: str | os.PathLike, thesis_path=None) -> pd.DataFrame:
             "id": c.id, "artifact": c.artifact, "kind": c.kind, "quantity": c.quantity,
             "thesis": c.thesis, "replica": _fmt(value), "tolerance": c.tolerance,
             "mode": "" if rec is None else rec["mode"],
-            "verdict": verdict(c.kind, c.thesis, c.tolerance, value),
+            "verdict": ("inconclusive" if rec is not None and rec.get("inconclusive")
+                        else verdict(c.kind, c.thesis, c.tolerance, value)),
             "note": "" if rec is None else rec["note"],
+            "tier": tiers.get(c.id, ("", ""))[0],
+            "tier_reason": tiers.get(c.id, ("", ""))[1],
         })
     ledger = pd.DataFrame(rows)
     ledger.to_csv(root / "claims.csv", index=False, lineterminator="\n")
@@ -216,14 +273,46 @@ def summary_table(ledger: pd.DataFrame) -> pd.DataFrame:
     return counts
 
 
+def tier_summary(ledger: pd.DataFrame) -> pd.DataFrame:
+    """Counts of verdicts per evidence tier."""
+    tiers = ledger["tier"].replace("", "no tier")
+    order = [t for t in (*TIERS, "no tier") if t in set(tiers)]
+    counts = pd.crosstab(tiers, ledger["verdict"]).reindex(index=order, columns=list(VERDICTS),
+                                                           fill_value=0)
+    counts["total"] = counts.sum(axis=1)
+    return counts
+
+
 def summary_markdown(ledger: pd.DataFrame) -> str:
-    """A Markdown table of verdict counts per chapter."""
+    """A Markdown table of verdict counts per chapter (and per evidence tier, with the
+    headline count of the *experiment* tier, when the ledger has tiers)."""
     counts = summary_table(ledger)
-    lines = ["| chapter | reproduced | deviates | not run | claims |", "|---|---:|---:|---:|---:|"]
+    lines = ["| chapter | reproduced | deviates | inconclusive | not run | claims |",
+             "|---|---:|---:|---:|---:|---:|"]
     for chap, r in counts.iterrows():
-        lines.append(f"| {chap} | {r['reproduced']} | {r['deviates']} | {r['not-run']} | "
-                     f"{r['total']} |")
+        lines.append(f"| {chap} | {r['reproduced']} | {r['deviates']} | {r['inconclusive']} | "
+                     f"{r['not-run']} | {r['total']} |")
+    if "tier" in ledger and (ledger["tier"] != "").any():
+        tc = tier_summary(ledger)
+        if "experiment" in tc.index:
+            exp = tc.loc["experiment"]
+            lines = [f"Thesis experiments rerun and reproduced: {exp['reproduced']} of "
+                     f"{exp['total']} ({int(counts['reproduced'].sum())} of "
+                     f"{int(counts['total'].sum())} claims over all tiers).", ""] + lines
+        lines += ["", "| evidence tier | reproduced | deviates | inconclusive | "
+                  "not run | claims |", "|---|---:|---:|---:|---:|---:|"]
+        for tier, r in tc.iterrows():
+            lines.append(f"| {tier} | {r['reproduced']} | {r['deviates']} | "
+                         f"{r['inconclusive']} | {r['not-run']} | {r['total']} |")
     return "\n".join(lines)
+
+
+#: values longer than this are shortened in the tables and given in full below them
+LONG_VALUE = 80
+
+
+def _short(text: str) -> str:
+    return text if len(text) <= LONG_VALUE else text[:LONG_VALUE - 20] + " ... (in full below)"
 
 
 def write_reproduction(root: str | os.PathLike, path: str | os.PathLike) -> str:
@@ -240,7 +329,10 @@ def write_reproduction(root: str | os.PathLike, path: str | os.PathLike) -> str:
         "",
         "Each claim of the thesis stands beside the replica's value. The verdict is computed from",
         "the tolerance of `data/thesis_claims.csv`: *reproduced* within it, *deviates* outside it,",
-        "*not-run* where the replica has no value yet (a later chapter's work).",
+        "*inconclusive* where the comparison cannot decide (both sides at chance),",
+        "*not-run* where the replica has no value yet (a later chapter's work). The evidence tier",
+        "(`data/claim_tiers.csv`) says what kind of evidence a value is: *experiment*, *printed",
+        "value*, *by construction*, *calibrated* or *lenient rule*.",
         "",
         "## Summary",
         "",
@@ -254,15 +346,28 @@ def write_reproduction(root: str | os.PathLike, path: str | os.PathLike) -> str:
             out += [f"## Chapter {chap}", "", f"No claim of chapter {chap} has been run yet "
                     f"({len(part)} claims).", ""]
             continue
+        has_tier = "tier" in part and (part["tier"] != "").any()
         out += [f"## Chapter {chap}", "", "| claim | quantity | thesis | replica | tol. | "
-                "verdict | note |", "|---|---|---:|---:|---:|---|---|"]
+                "verdict |" + (" tier |" if has_tier else "") + " note |",
+                "|---|---|---:|---:|---:|---|" + ("---|" if has_tier else "") + "---|"]
+        long_values = []
         for r in part.itertuples(index=False):
             note = r.note.replace("|", "/").replace("\n", " ")
-            out.append(f"| {r.id} | {r.quantity} | {r.thesis} | {r.replica} | {r.tolerance} | "
-                       f"{r.verdict} | {note} |")
+            thesis, replica = r.thesis, r.replica
+            if max(len(thesis), len(replica)) > LONG_VALUE:
+                long_values.append(r)
+                thesis, replica = _short(thesis), _short(replica)
+            tier = f" {r.tier} |" if has_tier else ""
+            out.append(f"| {r.id} | {r.quantity} | {thesis} | {replica} | {r.tolerance} | "
+                       f"{r.verdict} |{tier} {note} |")
+        if long_values:
+            out += ["", "Values too long for the table, in full:", ""]
+            for r in long_values:
+                out += [f"- **{r.id}**", f"  - thesis: `{r.thesis}`", f"  - replica: `{r.replica}`"]
         dev = part[part["verdict"] == "deviates"]
         out += ["", f"Reproduced {int((part['verdict'] == 'reproduced').sum())}, deviates "
-                f"{len(dev)}, not run {int((part['verdict'] == 'not-run').sum())}.", ""]
+                f"{len(dev)}, inconclusive {int((part['verdict'] == 'inconclusive').sum())}, "
+                f"not run {int((part['verdict'] == 'not-run').sum())}.", ""]
         if len(dev):
             out += ["What deviates and why:", ""]
             out += [f"- **{r.id}** (thesis {r.thesis}, replica {r.replica}): "

@@ -9,7 +9,9 @@ notebooks' reviewed source is the jupytext percent file ``book/<name>.py``; it i
 memory, executed with the parameters ``mode`` and ``seed``, and the executed copy is written to
 ``build/book/<mode>/<name>.ipynb``. Full runs write ``figures/``, ``figures/claims.csv``,
 ``REPRODUCTION.md`` and the claims summary of ``README.md``; smoke and quick runs write the
-same under ``build/<mode>/``.
+same under ``build/<mode>/``. ``--ledger-only`` runs no notebook: it rebuilds the ledger,
+``REPRODUCTION.md`` and the README summary from the values the last runs recorded (after a
+change to the evidence tiers or to the report's layout, never to a result).
 """
 
 from __future__ import annotations
@@ -85,6 +87,8 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("args", nargs="*", help="[smoke|quick|full] [chNN ...]")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--ledger-only", action="store_true",
+                        help="rebuild the ledger and report from the recorded values")
     ns = parser.parse_args(argv)
     mode = "full"
     words = list(ns.args)
@@ -97,6 +101,10 @@ def main(argv: list[str] | None = None) -> int:
     if bad:
         parser.error(f"unknown chapter(s) {bad}; the book has {sorted(known)} "
                      f"(and modes {list(MODES)} come first)")
+    if ns.ledger_only:
+        if words:
+            parser.error("--ledger-only takes no chapters")
+        chosen = []
     for ch in chosen:
         t0 = time.perf_counter()
         print(f"[reproduce] {ch} ({known[ch].name}) mode={mode} seed={ns.seed}", flush=True)

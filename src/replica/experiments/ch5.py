@@ -82,7 +82,7 @@ __all__ = ["Scale", "SCALES", "scale", "SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_H
            "figure_5_23", "figure_5_24", "figure_5_25", "figure_5_26", "figure_5_28",
            "figure_5_29", "figure_5_30", "figure_5_31", "figure_5_32", "figure_5_33",
            "figure_5_34", "figure_5_35", "cylinder_seeds", "learning_seeds", "seed_evaluations",
-           "trial_logs", "claims", "projection", "SEED_RUNS", "SEED_EVALS"]
+           "trial_logs", "claims", "inconclusive_orders", "projection", "SEED_RUNS", "SEED_EVALS"]
 
 #: Sect. 5.3.1: 150,000 steps (alpha 0.1, radius 4), then 1,500,000 (alpha 0.05, radius 2)
 SOM_PHASES = ((150_000, 0.1, 4.0), (1_500_000, 0.05, 2.0))
@@ -948,20 +948,46 @@ def claims(mode: str, seed: int = 0) -> dict:
         "c5.3-sq-random-210s": success_rate(ev["sq_random_long"], within=lt),
         "c5.3-sq-learned-210s": success_rate(ev["sq_learnt_long"], within=lt),
         "c5.3-tri-learned": success_rate(tri.log, last=tri_n),
-        # the learnt sides must not both sit at the random controller's rate
         "c5.3-order-tri-random-easier": bool(
             success_rate(ev["tri_random_long"]) > success_rate(ev["sq_random_long"])
-            and success_rate(ev["tri_learnt_long"]) < success_rate(ev["sq_learnt_long"])
-            and above_chance(ev["sq_learnt_long"], success_rate(ev["sq_random_long"]))),
-        # at equal numbers of trials: the last 500 of each run of len(trisq.log) trials; a tie
-        # of two runs at the random rate does not count
-        "c5.3-order-transfer": bool(
-            success_rate(trisq.log, last=sq_n)
-            >= success_rate(tri.log.iloc[:len(trisq.log)], last=sq_n)
-            and above_chance(trisq.log.iloc[-sq_n:],
-                             success_rate(ev["tri_random_long"], within=sc.poly_timeout),
-                             within=sc.poly_timeout)),
+            and success_rate(ev["tri_learnt_long"]) < success_rate(ev["sq_learnt_long"])),
+        # at equal numbers of trials: the last 500 of each run of len(trisq.log) trials
+        "c5.3-order-transfer": bool(success_rate(trisq.log, last=sq_n)
+                                    >= success_rate(tri.log.iloc[:len(trisq.log)], last=sq_n)),
     }
+
+
+def inconclusive_orders(mode: str, seed: int = 0) -> dict:
+    """The order claims of :func:`claims` that cannot decide, with what was compared: those
+    whose learnt sides both lie within two binomial standard errors of the random
+    controller's rate (:func:`above_chance`), so that the order compares two random-like
+    controllers. Claim id -> text; claims that can decide are left out."""
+    sc = scale(mode)
+    tri = learning_run("triangle", mode, seed, progress=False)
+    trisq = learning_run("triangle_square_som", mode, seed, progress=False)
+    ev = {n: evaluation(n, mode, seed) for n in ("sq_random_long", "sq_learnt_long",
+                                                 "tri_random_long", "tri_learnt_long")}
+    out = {}
+    r_sq, r_tri = success_rate(ev["sq_random_long"]), success_rate(ev["tri_random_long"])
+    if not (above_chance(ev["sq_learnt_long"], r_sq)
+            or above_chance(ev["tri_learnt_long"], r_tri)):
+        out["c5.3-order-tri-random-easier"] = (
+            f"neither learnt controller beats its random one (square "
+            f"{success_rate(ev['sq_learnt_long']):.0f}% vs {r_sq:.0f}%, triangle "
+            f"{success_rate(ev['tri_learnt_long']):.0f}% vs {r_tri:.0f}% within "
+            f"{sc.long_timeout:.0f} s)")
+    n = min(500, len(trisq.log))
+    r30 = success_rate(ev["tri_random_long"], within=sc.poly_timeout)
+    a = trisq.log.iloc[-n:]
+    b = tri.log.iloc[:len(trisq.log)].iloc[-n:]
+    if not (above_chance(a, r30, within=sc.poly_timeout)
+            or above_chance(b, r30, within=sc.poly_timeout)):
+        out["c5.3-order-transfer"] = (
+            f"both triangle runs sit at the random rate over their last {n} trials "
+            f"({success_rate(a, within=sc.poly_timeout):.1f}% with the square's SOM, "
+            f"{success_rate(b, within=sc.poly_timeout):.1f}% with the triangle's, random "
+            f"{r30:.1f}% within {sc.poly_timeout:.0f} s)")
+    return out
 
 
 def projection(mode: str, speed: float = 65.0, workers: int = 2) -> dict:
