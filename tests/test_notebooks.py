@@ -86,3 +86,16 @@ def test_runner_refuses_unknown_chapters_and_modes(capsys):
     with pytest.raises(SystemExit):
         main(["fast"])
     assert "unknown chapter(s) ['fast']" in capsys.readouterr().err
+
+
+def test_full_runs_refuse_a_dirty_tree(capsys, monkeypatch):
+    import replica.figures
+    from replica.reproduce import main
+
+    monkeypatch.setattr(replica.figures, "_git_commit", lambda: "abc123+dirty")
+    with pytest.raises(SystemExit):
+        main(["full", "ch03"])
+    assert "one clean commit" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["full", "--ledger-only", "ch03"])
+    assert "--ledger-only takes no chapters" in capsys.readouterr().err

@@ -89,6 +89,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--ledger-only", action="store_true",
                         help="rebuild the ledger and report from the recorded values")
+    parser.add_argument("--allow-dirty", action="store_true",
+                        help="run full mode on a tree with uncommitted changes to src/ or "
+                             "book/ (the manifest then records the commit as +dirty)")
     ns = parser.parse_args(argv)
     mode = "full"
     words = list(ns.args)
@@ -105,6 +108,13 @@ def main(argv: list[str] | None = None) -> int:
         if words:
             parser.error("--ledger-only takes no chapters")
         chosen = []
+    elif mode == "full" and not ns.allow_dirty:
+        from .figures import _git_commit
+        commit = _git_commit()
+        if commit.endswith("+dirty"):
+            parser.error("the full run's results are committed, so they must come from one "
+                         "clean commit: src/ or book/ has uncommitted changes (commit them, or "
+                         "pass --allow-dirty, which the manifest records as +dirty)")
     for ch in chosen:
         t0 = time.perf_counter()
         print(f"[reproduce] {ch} ({known[ch].name}) mode={mode} seed={ns.seed}", flush=True)
