@@ -97,5 +97,5 @@ def test_full_runs_refuse_a_dirty_tree(capsys, monkeypatch):
         main(["full", "ch03"])
     assert "one clean commit" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        main(["full", "--ledger-only", "ch03"])
+        main(["full", "ch03", "--ledger-only"])
     assert "--ledger-only takes no chapters" in capsys.readouterr().err
