@@ -284,6 +284,9 @@ for text in [
     "degrees only the force sensor turns with the gripper, so the torques arrive turned "
     "against the frame the policy learnt in. The square and triangle use the hole frame.",
     "The other hole location is (0.30, 0.18) m, against (0.36, 0) m for training.",
+    f"The retraining on the turned hole (Fig. 5.19) restarts the temperature schedule at "
+    f"{sc5.retrain_temperature:g} (Eq. 3.18 with the same beta): the learnt run ends at Tmin, "
+    "where a changed task would hardly be explored; the thesis does not say.",
     "Learning off (Figs. 5.20, 5.26, 5.32) keeps the Boltzmann choice at the learnt "
     "temperature (Tmin).",
     f"Trial counts in this mode: cylinder {sc5.cyl_trials}, square {sc5.sq_trials}, triangle "
@@ -577,8 +580,10 @@ WHY5["c5.3-order-cyl-learned-faster"] = (
     f"{sc5.cyl_long_timeout:.0f} s (this mode's cut of the thesis's longer timeout), short of "
     "the 80% that 'nearly all' is checked against")
 rotated = ("only the force sensor turns with the gripper, so the torques arrive turned against "
-           "the base frame in which the policy learnt its moves; it does worse than the random "
-           "controller before retraining, and 500 trials do not relearn it")
+           "the base frame in which the policy learnt its moves: "
+           f"{transfer.rotated_before:.0f}% before retraining, "
+           f"{transfer.retrain_last100:.0f}% over the last 100 of "
+           f"{len(transfer.retrain_log)} retraining trials")
 WHY5["c5.3-cyl-rotated-before"] = rotated
 WHY5["c5.3-cyl-rotated-500"] = rotated
 WHY5.pop("c5.3-cyl-other-location")

@@ -69,6 +69,15 @@ def test_analysis_helpers():
     assert cum.probability.iloc[-1] == 0.5 and cum.probability.iloc[3] == 0.25
 
 
+def test_retraining_restarts_the_temperature():
+    q = ch5.QLearner(2, 2)
+    k = ch5.retrain_start_trial(q, 5.0)
+    assert q.temperature(k) <= 5.0 < q.temperature(k - 1)
+    assert ch5.retrain_start_trial(q, 75.0) == 0
+    with pytest.raises(ValueError, match="temperature"):
+        ch5.retrain_start_trial(q, 0.4)
+
+
 def test_above_chance_uses_the_binomial_error():
     log = pd.DataFrame({"time": [1.0] * 100, "success": [True] * 30 + [False] * 70})
     # 30% against a 15% chance: 2 standard errors are 2 * sqrt(0.15 * 0.85 / 100) = 7.1 points

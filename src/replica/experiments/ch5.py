@@ -82,7 +82,8 @@ __all__ = ["Scale", "SCALES", "scale", "SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_H
            "figure_5_23", "figure_5_24", "figure_5_25", "figure_5_26", "figure_5_28",
            "figure_5_29", "figure_5_30", "figure_5_31", "figure_5_32", "figure_5_33",
            "figure_5_34", "figure_5_35", "cylinder_seeds", "learning_seeds", "seed_evaluations",
-           "trial_logs", "claims", "inconclusive_orders", "projection", "SEED_RUNS", "SEED_EVALS"]
+           "trial_logs", "claims", "inconclusive_orders", "projection", "retrain_start_trial",
+           "SEED_RUNS", "SEED_EVALS"]
 
 #: Sect. 5.3.1: 150,000 steps (alpha 0.1, radius 4), then 1,500,000 (alpha 0.05, radius 2)
 SOM_PHASES = ((150_000, 0.1, 4.0), (1_500_000, 0.05, 2.0))
@@ -114,6 +115,10 @@ class Scale:
     cyl_timeout: float = 20.0
     cyl_transfer_trials: int = 300      # learning off, other location / rotated hole
     cyl_retrain_trials: int = 500       # Fig. 5.19
+    # the temperature the retraining on the turned hole restarts Eq. 3.18 from: the learnt run
+    # ends at Tmin = 0.5, where Q differences of about 1 give the best action most of the
+    # weight; at 5 the choice is still broad (the original run's temperature near trial 350)
+    retrain_temperature: float = 5.0
     cyl_long_trials: int = 300          # Fig. 5.20, per controller (thesis 1,000)
     cyl_long_timeout: float = 60.0      # Fig. 5.20 (thesis: "a higher timeout")
     sq_trials: int = 8000               # Figs. 5.24/5.25
@@ -453,12 +458,26 @@ def learning_run(name: str, mode: str, seed: int = 0, progress: bool = True) -> 
     return LearningRun(name, peg, som_peg, log, learner, perception, timeout)
 
 
+def retrain_start_trial(learner: QLearner, temperature: float) -> int:
+    """The trial count at which Eq. 3.18 gives ``temperature`` (the first trial at or below
+    it): the retraining on the turned hole restarts the schedule there."""
+    if not learner.t_min < temperature <= learner.t_max:
+        raise ValueError(f"temperature must lie in (Tmin, Tmax] = ({learner.t_min}, "
+                         f"{learner.t_max}], got {temperature!r}")
+    k = math.log((temperature - learner.t_min) / (learner.t_max - learner.t_min))
+    return max(0, math.ceil(k / math.log(learner.beta) - 1e-9))
+
+
 def _retrain_task(mode, seed, progress=False):
-    """Fig. 5.19: more learning trials with the hole turned 90 degrees, from the learnt table."""
+    """Fig. 5.19: more learning trials with the hole turned 90 degrees, from the learnt table,
+    with the temperature raised to :attr:`Scale.retrain_temperature` and decaying again by
+    Eq. 3.18 (the learnt run ends at Tmin, where a changed task would hardly be explored)."""
     sc = scale(mode)
     base = learning_run("cylinder", mode, seed, progress=False)
     learner = base.learner
-    tag = _tag(_learn_tag(sc, "cylinder"), sc.cyl_retrain_trials, sc.cyl_timeout)
+    learner.trials_ = retrain_start_trial(learner, sc.retrain_temperature)
+    tag = _tag(_learn_tag(sc, "cylinder"), sc.cyl_retrain_trials, sc.cyl_timeout,
+               sc.retrain_temperature)
     return run_trials(_env("cylinder", sc.cyl_timeout, hole_yaw_deg=ROTATED_HOLE_YAW_DEG),
                       base.perception, LearningPolicy(learner), sc.cyl_retrain_trials,
                       seed=_key("cyl_rotated_retrain", seed),
