@@ -111,6 +111,10 @@ def test_table_coverage():
     assert cov["updates_per_entry_mean"] == pytest.approx(2.0)
     assert cov["untried_share"] == pytest.approx(0.25)
     assert cov["median_max_q"] == pytest.approx(-1.0)
+    # state 0: the tried action is the worse one (draining); state 1 has no spread in N
+    assert cov["q_count_corr"] == pytest.approx(-1.0)
+    q.N_[1] = [1, 3]
+    assert D.table_coverage(q)["q_count_corr"] == pytest.approx(0.0)     # (-1 + 1) / 2
 
 
 # ---------------------------------------------------------------------------- the learner

@@ -296,20 +296,35 @@ class OracleState:
 
 def table_coverage(learner) -> dict:
     """How far a learnt table is from drained: visited states, updates per visited entry
-    (mean and median), the share of actions never tried in visited states, and the median
-    best Q-value over visited states."""
+    (mean and median), the share of actions never tried in visited states, the median best
+    Q-value over visited states, and ``q_count_corr``, the mean over visited states of the
+    correlation between an action's Q-value and its number of updates.
+
+    With a zero start and a reward of -1 per action every update lowers a value, so while the
+    table drains the most-tried actions look worst (``q_count_corr`` < 0) and the Boltzmann
+    choice favours the least-tried ones, which can do worse than random; once values reflect
+    the actions' worth, the best actions are the most tried (``q_count_corr`` > 0)."""
     N = learner.N_
     visited = N.sum(axis=1) > 0
     if not visited.any():
         return {"states_visited": 0, "updates_per_entry_mean": 0.0,
                 "updates_per_entry_median": 0.0, "untried_share": float("nan"),
-                "median_max_q": float("nan"), "updates": 0}
-    Nv = N[visited]
+                "median_max_q": float("nan"), "q_count_corr": float("nan"), "updates": 0}
+    Nv, Qv = N[visited], learner.Q_[visited]
+    ok = (Nv.std(axis=1) > 0) & (Qv.std(axis=1) > 0)
+    if ok.any():
+        n = Nv[ok] - Nv[ok].mean(axis=1, keepdims=True)
+        q = Qv[ok] - Qv[ok].mean(axis=1, keepdims=True)
+        corr = float(np.mean((n * q).sum(axis=1)
+                             / np.sqrt((n * n).sum(axis=1) * (q * q).sum(axis=1))))
+    else:
+        corr = float("nan")
     return {"states_visited": int(visited.sum()),
             "updates_per_entry_mean": float(Nv.mean()),
             "updates_per_entry_median": float(np.median(Nv)),
             "untried_share": float((Nv == 0).mean()),
-            "median_max_q": float(np.median(learner.Q_[visited].max(axis=1))),
+            "median_max_q": float(np.median(Qv.max(axis=1))),
+            "q_count_corr": corr,
             "updates": int(N.sum())}
 
 
