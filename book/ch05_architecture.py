@@ -43,10 +43,10 @@ for text in [
     "Physics: MuJoCo 4.0.1, 1.79 ms step (4 per 140 Hz cycle), implicitfast, elliptic cones, "
     "the legacy collision pipeline; peg-platform contacts with solref 5 ms, margin 0, "
     "friction 0.35 (wood on resin, an estimate).",
-    "The gripper holds the peg with a rotational stiffness of 1 N m/rad about the two axes "
-    "across it: the torsion of two rubber-padded finger contacts (2 x 16/3 G a^3 with G = "
-    "0.4 MPa and a 6 mm contact radius gives 0.9 N m/rad), an estimate that takes the soft "
-    "axis for both; the arm's joint servos stand for the motor control board.",
+    "The gripper holds the peg with a rotational stiffness of 50 N m/rad about the two axes "
+    "across it (an estimate; flat pads on a flat face give tens of N m/rad, small rubber "
+    "fingertip pads and the wrist's gear-head backlash about 1 N m/rad: 'Why it learns' "
+    "measures both); the arm's joint servos stand for the motor control board.",
     "Sensor noise: white, 0.6 LSB before the 10-bit converter (Fig. 5.6's spectrum is not "
     "printed); the torque resolution is assumed to be 15 g at 1 cm.",
     "Compliant motion: one step is 1 mm (or 3 degrees) in 70 cycles; the normal force loop "
@@ -270,10 +270,11 @@ for text in [
     "square ... to absolutely ensure that the goal is within' a 3 mm uncertainty holds only "
     "for a half-width of at least 3 mm, and with a 2.5 mm half-width an oracle policy fails "
     "from starts beyond it.",
-    "The SOM's input is the three torques standardised per channel (mean and standard "
-    "deviation of its training vectors, kept with the codebook); the thesis leaves the "
-    "scaling open, and raw torques let Mz, a tenth of Mx's and My's spread, barely move the "
-    "winner.",
+    f"The SOM's input is the three torques, {ch5.SOM_SCALING} (the scaling is kept with the "
+    "codebook); the thesis says a scaling is needed but gives no rule. Standardised torques "
+    "give Mz, a tenth of Mx's and My's spread, equal weight; in this cell that cost the map "
+    "information about the direction to the hole and added none about the yaw sign ('Why "
+    "it learns').",
     "The rotation step is 3 degrees: two steps cross the edges of the thesis's angle segments "
     "(+-4.67 degrees), and the yaws a trial can reach, e0 + 3k, come within 1.5 degrees of "
     "zero from every start, inside the peg's capture window of about +-2 degrees.",
@@ -422,9 +423,10 @@ print(f"visited states: {(pm.visits > 0).sum()} of {len(pm)}")
 # octants) and the sign of the yaw error. The table measures, from random trials, how much of
 # each is left uncertain given the SOM unit, given the unit and the location region (the
 # thesis's state), and how well a classifier over the raw filtered torques does (grouped
-# 5-fold cross-validation). Two cells are compared: the chapter's model, and the earlier one
-# with a stiff grasp (50 N m/rad), raw torques into the map and 1-degree rotation steps. Each
-# variant's map is fitted to its own samples with the thesis's recipe (shorter in quick mode).
+# 5-fold cross-validation). Three cells are compared: the chapter's model; the same with a
+# compliant grasp (1 N m/rad) and standardised torques into the map; and the earlier cell
+# (1-degree rotation steps, a ±2.5 mm exploration square). Each variant's map is fitted to
+# its own samples with the thesis's recipe (shorter in quick mode).
 # Plug-in information estimates are biased upwards for sources with many values; compare rows
 # on the same data.
 
@@ -458,9 +460,10 @@ unit_dirs.groupby("peg")[["R", "yaw_positive"]].describe().round(2)
 
 # %% [markdown]
 # The torques at rest: the peg put at a known offset and yaw error, brought down by the
-# guarded move and sensed once. With the stiff grasp the peg's face stays flat on the rim and
-# the torque about the hole axis (Mz) hardly depends on the yaw error once the peg is off the
-# axis; the numbers beside the points are the contacts MuJoCo reports.
+# guarded move and sensed once, with the chapter's grasp and the compliant one. Centred over
+# the hole, a turned peg rests on its corners and Mz has the sign of the yaw error; off the
+# axis, on the rim, Mz hardly depends on it. The numbers beside the points are the contacts
+# MuJoCo reports.
 
 # %%
 maps = {peg: diag.torque_maps(peg, mode, seed) for peg in ("square", "triangle")}

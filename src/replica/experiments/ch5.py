@@ -5,7 +5,7 @@ The pipeline, per peg (cylinder, square, triangle):
 1. :func:`som_data`: filtered torque vectors (Mx, My, Mz) recorded while the robot senses in
    contact during random trials (thesis: about 70,000);
 2. :func:`trained_som`: the 6x4 hexagonal bubble map, 150,000 steps (alpha 0.1, radius 4)
-   then 1,500,000 (alpha 0.05, radius 2), over the torques standardised per channel
+   then 1,500,000 (alpha 0.05, radius 2), over the torques scaled by :data:`SOM_SCALING`
    (:func:`som_scaling`, kept with the codebook) -> Figs. 5.14/5.15, 5.22/5.23, 5.28/5.29
    (:func:`som_maps`, drawn in N m);
 3. :func:`learning_run`: the learning trials (cylinder 4,000 with a 20 s timeout; square and
@@ -74,7 +74,7 @@ from . import pick_scale
 
 __all__ = ["Scale", "SCALES", "scale", "SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_HOLE_YAW_DEG",
            "cache_dir", "tasks", "run_all", "som_data", "trained_som", "som_scaling",
-           "state_perception", "LEARNER", "TIMEOUT_TERMINAL", "learning_run",
+           "state_perception", "LEARNER", "TIMEOUT_TERMINAL", "SOM_SCALING", "learning_run",
            "evaluation", "LearningRun", "SOMMap", "Transfer", "som_maps", "insertion_time",
            "success_per_block", "success_rate", "above_chance", "success_vs_time", "policy_map",
            "figure_5_14", "figure_5_15",
@@ -196,7 +196,7 @@ def _som_data_tag(sc: Scale, peg: str) -> str:
 
 
 def _som_tag(sc: Scale, peg: str) -> str:
-    return _tag(_som_data_tag(sc, peg), sc.som_phases)
+    return _tag(_som_data_tag(sc, peg), sc.som_phases, SOM_SCALING)
 
 
 def _learn_tag(sc: Scale, name: str) -> str:
@@ -330,10 +330,21 @@ def _som_task(peg, mode, seed, progress=False):
     return path
 
 
+#: the input scaling of the chapter's maps: "raw" (torques in N m) or "standardised" (per
+#: channel, mean and standard deviation of the training torques). The thesis says scaling is
+#: needed but "there exists no simple rule" (Sect. 5.2.3). Raw: standardising gives Mz as much
+#: weight as Mx and My, and over random trials of this cell it cost the SOM unit information
+#: about the direction to the hole (cylinder 1.09 -> 0.70 bits, square 0.86 -> 0.70) without
+#: adding any about the square's yaw sign (0.06 -> 0.03 bits); see ch5_diagnostics.
+SOM_SCALING = "raw"
+
+
 def _som_scaling(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The input scaling of the chapter's maps: per-channel standardisation (mean and standard
-    deviation of the training torques). The thesis leaves the scaling open; unscaled, Mz,
-    whose spread is about a tenth of Mx's and My's, barely moves the winner."""
+    """The centre and scale of the maps' inputs under :data:`SOM_SCALING`."""
+    if SOM_SCALING == "raw":
+        return np.zeros(X.shape[1]), np.ones(X.shape[1])
+    if SOM_SCALING != "standardised":
+        raise ValueError(f"SOM_SCALING must be 'raw' or 'standardised', got {SOM_SCALING!r}")
     spread = X.std(axis=0)
     if np.any(spread <= 0):
         raise ValueError("a torque channel of the SOM data is constant; cannot standardise")
@@ -342,7 +353,7 @@ def _som_scaling(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def trained_som(peg: str, mode: str, seed: int = 0) -> SOM:
     """The 6x4 hexagonal bubble map of ``peg`` (Sect. 5.3.1), trained on :func:`som_data`
-    standardised per channel (its codebook is in the standardised space; the scaling is
+    scaled by :data:`SOM_SCALING` (its codebook is in the scaled space; the scaling is
     :func:`som_scaling`)."""
     if peg not in PEGS:
         raise ValueError(f"unknown peg {peg!r}; expected one of {PEGS}")

@@ -351,12 +351,17 @@ SCALES = {
                   ((150_000, 0.1, 4.0), (1_500_000, 0.05, 2.0))),
 }
 
-#: the cell variants compared: the chapter's model, and the earlier one (a stiff grasp, raw
-#: torques into the map, 1-degree rotation steps, a +-2.5 mm exploration square)
+#: the cell variants compared: the chapter's model; the same with the compliant grasp of the
+#: pads-and-backlash reading (1 N m/rad) and per-channel standardised torques into the map;
+#: and the earlier cell (1-degree rotation steps, a +-2.5 mm exploration square). None: the
+#: chapter's setting (the map's scaling: :data:`replica.experiments.ch5.SOM_SCALING`)
 VARIANTS = {
     "model": {"grasp_stiffness": None, "step_angle_deg": None, "explore_half_width": None,
-              "scaling": "standardised"},
-    "stiff grasp, raw map, 1 degree": {"grasp_stiffness": 50.0, "step_angle_deg": 1.0,
+              "scaling": None},
+    "compliant grasp, standardised map": {"grasp_stiffness": 1.0, "step_angle_deg": None,
+                                          "explore_half_width": None,
+                                          "scaling": "standardised"},
+    "earlier cell: 1 degree, 2.5 mm": {"grasp_stiffness": 50.0, "step_angle_deg": 1.0,
                                        "explore_half_width": 0.0025, "scaling": "raw"},
 }
 
@@ -419,7 +424,10 @@ def variant_perception(peg: str, variant: str, samples: pd.DataFrame, mode: str,
     from .ch5 import _key
     sc = scale(mode)
     X = samples.loc[samples["Fz"] < -0.05 * 9.80665, ["Mx", "My", "Mz"]].to_numpy()
-    if VARIANTS[variant]["scaling"] == "raw":
+    scaling = VARIANTS[variant]["scaling"]
+    if scaling is None:
+        from .ch5 import SOM_SCALING as scaling
+    if scaling == "raw":
         center, spread = np.zeros(3), np.ones(3)
     else:
         center, spread = X.mean(axis=0), X.std(axis=0)
@@ -443,6 +451,8 @@ def information_table(mode: str, seed: int = 0, pegs=("cylinder", "square", "tri
             s = variant_samples(peg, v, mode, seed)
             p = variant_perception(peg, v, s, mode, seed)
             t = state_information(s, p, action_frame_yaw_deg=0.0)
+            if peg == "cylinder":      # its rotation does not matter
+                t = t[t["target"] != "yaw_sign"].reset_index(drop=True)
             inside = s[s["Fz"] < -0.05 * 9.80665]
             c = (float(np.corrcoef(inside["Mz"], inside["yaw_error"])[0, 1])
                  if peg != "cylinder" and inside["yaw_error"].std() > 0 else np.nan)
@@ -497,12 +507,12 @@ def markov_run(peg: str, mode: str, seed: int = 0, progress: bool = False):
 
 
 def torque_maps(peg: str, mode: str, seed: int = 0) -> pd.DataFrame:
-    """:func:`torque_map` of ``peg`` with the chapter's grasp and with the stiff one of the
-    earlier model (column ``grasp``, N m/rad)."""
+    """:func:`torque_map` of ``peg`` with the chapter's grasp and with the compliant one of
+    the pads-and-backlash reading (column ``grasp``, N m/rad)."""
     from ..zebra import Scene
     sc = scale(mode)
     out = []
-    for g in (Scene().grasp_stiffness, 50.0):
+    for g in sorted({Scene().grasp_stiffness, 1.0}):
         m = torque_map(peg, sc.map_radii_mm, sc.map_yaws_deg if peg != "cylinder" else (0.0,),
                        scene_kw={"grasp_stiffness": g}, seed=seed)
         m.insert(0, "grasp", g)

@@ -170,7 +170,7 @@ class Scene:
     contact_timeconst: float = 0.005
     multiccd: bool | None = None
     edge_break: float = 0.0005
-    grasp_stiffness: float = 1.0
+    grasp_stiffness: float = 50.0
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
