@@ -48,7 +48,8 @@ from .qlearning import QParams, boltzmann_probabilities, learning_rate, temperat
 from .som import SOM
 
 __all__ = ["SOMFeatures", "LocationRegions", "Perception", "QLearner", "LearningPolicy",
-           "RandomPolicy", "FixedPolicy", "towards_hole", "perception_for", "run_trials",
+           "RandomPolicy", "FixedPolicy", "towards_hole", "offset_octant", "perception_for",
+           "run_trials",
            "trial_streams", "LOG_COLUMNS", "N_UNITS", "PEG_ACTIONS"]
 
 _CH3 = QParams()
@@ -474,10 +475,16 @@ def towards_hole(state, obs, env) -> int:
         if abs(e) > 0.5 * cell.control.step_angle_deg:
             return 9 if e > 0 else 8
     dx, dy, _ = cell.peg_offset()
-    ang = math.degrees(math.atan2(-dy, -dx))
-    if env.action_frame == "hole":
-        ang -= env.scene.hole_yaw_deg
-    return int(round(ang / 45.0)) % 8
+    frame = env.scene.hole_yaw_deg if env.action_frame == "hole" else 0.0
+    return int(offset_octant(dx, dy, frame))
+
+
+def offset_octant(dx, dy, action_frame_yaw_deg: float = 0.0) -> np.ndarray:
+    """The octant (0-7) of the direction *towards* the hole from a peg offset ``(dx, dy)``
+    (m, base frame), in the frame of the motion directions: the index of the translation
+    action that points closest to the hole."""
+    ang = np.degrees(np.arctan2(-np.asarray(dy, float), -np.asarray(dx, float)))
+    return (np.rint((ang - action_frame_yaw_deg) / 45.0).astype(int)) % 8
 
 
 # ---------------------------------------------------------------------------- the runner

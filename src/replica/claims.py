@@ -164,13 +164,6 @@ def control(name: str, value, *, note: str = "", run: BookRun | None = None) -> 
     _store(run, data)
 
 
-def _all_controls(root: Path) -> dict:
-    out = {}
-    for p in sorted((root / "claims").glob("*.json")):
-        out.update(json.loads(p.read_text()).get("controls", {}))
-    return out
-
-
 def _is_number(text) -> bool:
     try:
         return math.isfinite(float(text))
@@ -204,13 +197,15 @@ def verdict(kind: str, thesis: str, tolerance: str, replica) -> str:
     return "reproduced" if abs(r - t) <= float(tolerance) + 1e-12 else "deviates"
 
 
-def _all_records(root: Path) -> tuple[dict, dict]:
-    claims, assumptions = {}, {}
+def _all_records(root: Path) -> tuple[dict, dict, dict]:
+    """The claims, assumptions (per notebook) and controls recorded under ``root``."""
+    claims, assumptions, controls = {}, {}, {}
     for p in sorted((root / "claims").glob("*.json")):
         data = json.loads(p.read_text())
         claims.update(data.get("claims", {}))
         assumptions[p.stem] = data.get("assumptions", [])
-    return claims, assumptions
+        controls.update(data.get("controls", {}))
+    return claims, assumptions, controls
 
 
 def build_ledger(root: str | os.PathLike, thesis_path=None, tiers_path=None) -> pd.DataFrame:
@@ -232,7 +227,7 @@ def build_ledger(root: str | os.PathLike, thesis_path=None, tiers_path=None) -> 
             raise ValueError(f"{tiers_path} does not match the claims: unknown ids {unknown}, "
                              f"ids without a tier {missing}")
         tiers = {r.id: (r.tier, r.reason) for r in t.itertuples(index=False)}
-    recs, _ = _all_records(root)
+    recs, _, _ = _all_records(root)
     unknown = sorted(set(recs) - set(table["id"]))
     if unknown:
         raise KeyError(f"records for claims not in the thesis table: {unknown}")
@@ -319,7 +314,7 @@ def write_reproduction(root: str | os.PathLike, path: str | os.PathLike) -> str:
     """Write the generated ``REPRODUCTION.md`` from the ledger under ``root``; returns its text."""
     root = Path(root)
     ledger = pd.read_csv(root / "claims.csv", dtype=str, keep_default_na=False)
-    _, assumptions = _all_records(root)
+    _, assumptions, controls = _all_records(root)
     modes = sorted({m for m in ledger["mode"] if m})
     out = [
         "# Reproduction report",
@@ -373,7 +368,6 @@ def write_reproduction(root: str | os.PathLike, path: str | os.PathLike) -> str:
             out += [f"- **{r.id}** (thesis {r.thesis}, replica {r.replica}): "
                     f"{r.note or 'no explanation recorded'}" for r in dev.itertuples()]
             out.append("")
-    controls = _all_controls(root)
     if controls:
         out += ["## Controls beyond the thesis", "",
                 "Measurements that bound what the replica's parts can do (not thesis claims, "

@@ -497,6 +497,15 @@ def capture_sensitivity(table, thesis_pct=None, chosen=None, title=None) -> plt.
     return fig
 
 
+def _finish_panels(fig, axes, ylabel, title=None) -> plt.Figure:
+    """Label the first of a row of panels, add the figure's title and tighten the layout."""
+    axes[0].set_ylabel(ylabel)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
 def torque_map(table, title=None) -> plt.Figure:
     """Static torque maps (:func:`replica.experiments.ch5_diagnostics.torque_maps`): the
     filtered Mz at rest against the yaw error, one line per offset radius, one panel per
@@ -515,11 +524,7 @@ def torque_map(table, title=None) -> plt.Figure:
         ax.axhline(0, color="0.7", lw=0.6)
         ax.set(xlabel="yaw error (degrees)", title=f"grasp {g:g} N m/rad")
         ax.legend(fontsize=7, title="offset", title_fontsize=7)
-    axes[0].set_ylabel("filtered Mz at rest (mN m)")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    return fig
+    return _finish_panels(fig, axes, "filtered Mz at rest (mN m)", title)
 
 
 def information_bars(table, title=None) -> plt.Figure:
@@ -542,11 +547,7 @@ def information_bars(table, title=None) -> plt.Figure:
         ax.set_xticks(x, labels, fontsize=6)
         ax.set(title=target.replace("_", " "), ylim=(0, 1))
         ax.legend(fontsize=7)
-    axes[0].set_ylabel("I / H (share of the entropy removed)")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    return fig
+    return _finish_panels(fig, axes, "I / H (share of the entropy removed)", title)
 
 
 def seed_curves(curves: dict, thesis: dict | None = None, title=None) -> plt.Figure:
@@ -572,8 +573,4 @@ def seed_curves(curves: dict, thesis: dict | None = None, title=None) -> plt.Fig
             ax.plot([], [], color="tab:red", lw=2, alpha=0.7, label="thesis")
         ax.set(title=name, xlabel="trial", ylim=(0, 100))
         ax.legend(fontsize=7)
-    axes[0].set_ylabel("successful insertions (%)")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    return fig
+    return _finish_panels(fig, axes, "successful insertions (%)", title)

@@ -212,13 +212,13 @@ def _key(name: str, seed: int) -> list[int]:
 
 
 # ---------------------------------------------------------------------------- set-ups
-def _env(peg, timeout, hole_xy=None, hole_yaw_deg=0.0):
+def _env(peg, timeout, hole_xy=None, hole_yaw_deg=0.0, control=None, **scene_kw):
     from ..zebra import PegInHoleEnv, Scene
-    kw = {"peg": peg, "hole_yaw_deg": hole_yaw_deg}
+    kw = {"peg": peg, "hole_yaw_deg": hole_yaw_deg, **scene_kw}
     if hole_xy is not None:
         kw["hole_xy"] = hole_xy
     frame = "base" if peg == "cylinder" else "hole"
-    return PegInHoleEnv(Scene(**kw), timeout=timeout, action_frame=frame)
+    return PegInHoleEnv(Scene(**kw), control, timeout=timeout, action_frame=frame)
 
 
 #: the learner's settings beyond the thesis's printed ones (Tmax = 75, gamma = 1, reward -1):
@@ -339,12 +339,14 @@ def _som_task(peg, mode, seed, progress=False):
 SOM_SCALING = "raw"
 
 
-def _som_scaling(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The centre and scale of the maps' inputs under :data:`SOM_SCALING`."""
-    if SOM_SCALING == "raw":
+def _som_scaling(X: np.ndarray, scaling: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The centre and scale of a map's inputs under ``scaling`` (default
+    :data:`SOM_SCALING`)."""
+    scaling = SOM_SCALING if scaling is None else scaling
+    if scaling == "raw":
         return np.zeros(X.shape[1]), np.ones(X.shape[1])
-    if SOM_SCALING != "standardised":
-        raise ValueError(f"SOM_SCALING must be 'raw' or 'standardised', got {SOM_SCALING!r}")
+    if scaling != "standardised":
+        raise ValueError(f"scaling must be 'raw' or 'standardised', got {scaling!r}")
     spread = X.std(axis=0)
     if np.any(spread <= 0):
         raise ValueError("a torque channel of the SOM data is constant; cannot standardise")

@@ -10,13 +10,13 @@ contact, compliant steps, the fall into the hole) without the detours of a rando
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 from scipy import signal
 
+from ..agent import offset_octant
 from ..zebra import EQ_5_1, KGF, PEGS, Cell, ForceSensor, PegInHoleEnv, Scene, butterworth
 from . import pick_scale
 
@@ -53,8 +53,7 @@ def scale(mode: str) -> Scale:
 def towards_hole_policy(env: PegInHoleEnv) -> int:
     """The action whose direction points closest to the hole (from the true peg offset)."""
     off = env.cell.peg_offset()[:2]
-    ang = math.degrees(math.atan2(-off[1], -off[0])) - env.scene.hole_yaw_deg
-    return int(round(ang / 45.0)) % 8
+    return int(offset_octant(off[0], off[1], env.scene.hole_yaw_deg))
 
 
 def _trace_frame(cell: Cell) -> pd.DataFrame:

@@ -32,7 +32,14 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ..agent import FixedPolicy, LocationRegions, RandomPolicy, towards_hole, trial_streams
+from ..agent import (
+    FixedPolicy,
+    LocationRegions,
+    RandomPolicy,
+    offset_octant,
+    towards_hole,
+    trial_streams,
+)
 
 __all__ = ["sensing_samples", "state_information", "entropy_bits", "conditional_entropy_bits",
            "angle_segment_occupancy", "unit_directions", "torque_map", "oracle_policy",
@@ -45,22 +52,16 @@ SAMPLE_COLUMNS = ("trial", "step", "Mx", "My", "Mz", "Fz", "loc_x", "loc_y", "lo
                   "dx", "dy", "yaw_error", "n_contacts", "success")
 
 
-def offset_octant(dx, dy, action_frame_yaw_deg: float = 0.0) -> np.ndarray:
-    """The octant (0-7) of the direction *towards* the hole from a peg offset ``(dx, dy)``
-    (m, base frame), in the frame of the motion directions: the index of the translation
-    action that points closest to the hole."""
-    ang = np.degrees(np.arctan2(-np.asarray(dy, float), -np.asarray(dx, float)))
-    return (np.rint((ang - action_frame_yaw_deg) / 45.0).astype(int)) % 8
+#: filtered Fz below this: the peg presses on the surface (the contact-lost threshold,
+#: -0.05 kgf, of :class:`replica.zebra.ControlParams`)
+CONTACT_FZ = -0.05 * 9.80665
 
 
-def _n_peg_contacts(cell) -> int:
+def _peg_contact_positions(cell) -> list:
+    """The (x, y) of every contact MuJoCo reports between the peg and the platform."""
     d = cell.data
-    n = 0
-    for i in range(d.ncon):
-        c = d.contact[i]
-        if c.geom1 in cell._peg_geoms or c.geom2 in cell._peg_geoms:
-            n += 1
-    return n
+    return [d.contact[i].pos[:2].copy() for i in range(d.ncon)
+            if d.contact[i].geom1 in cell._peg_geoms or d.contact[i].geom2 in cell._peg_geoms]
 
 
 def sensing_samples(env, n_trials: int, *, seed=0, policy=None, perception=None,
@@ -92,7 +93,7 @@ def sensing_samples(env, n_trials: int, *, seed=0, policy=None, perception=None,
             t, loc = obs["torque"], obs["location"]
             trial_rows.append([k, step, t[0], t[1], t[2], obs["force"][2], loc[0], loc[1],
                                loc[2], off[0], off[1], c.true_yaw_error_deg(),
-                               _n_peg_contacts(c)])
+                               len(_peg_contact_positions(c))])
             s = None if perception is None else perception(obs)
             obs, _, term, trunc, info = env.step(policy.act(s, obs, env, rng))
             done = term or trunc
@@ -161,7 +162,7 @@ def state_information(samples: pd.DataFrame, perception=None, *, min_yaw_deg: fl
         raise ValueError(f"samples lack columns {sorted(missing)}; use sensing_samples")
     df = samples
     if in_contact:
-        df = df[df["Fz"] < -0.05 * 9.80665]
+        df = df[df["Fz"] < CONTACT_FZ]
     if len(df) < 10:
         raise ValueError(f"only {len(df)} perceptions in contact: too few to measure")
     X = df[["Mx", "My", "Mz"]].to_numpy()
@@ -200,7 +201,7 @@ def unit_directions(samples: pd.DataFrame, features, in_contact: bool = True) ->
     towards the hole among them (degrees, base frame) and the resultant length ``R`` (1: all
     hits share one direction; 0: none preferred), and the share of its hits with a positive
     yaw error."""
-    df = samples[samples["Fz"] < -0.05 * 9.80665] if in_contact else samples
+    df = samples[samples["Fz"] < CONTACT_FZ] if in_contact else samples
     units = np.array([features(x) for x in df[["Mx", "My", "Mz"]].to_numpy()])
     ang = np.arctan2(-df["dy"].to_numpy(), -df["dx"].to_numpy())
     pos = (df["yaw_error"].to_numpy() > 0).astype(float)
@@ -248,10 +249,7 @@ def torque_map(peg: str, offsets_mm, yaws_deg, *, directions_deg=(0.0, 90.0, 180
             for y in yaws_deg:
                 obs, info = env.reset(seed=seed, options={"offset": off, "yaw_error_deg": y})
                 c = env.cell
-                d_ = c.data
-                pos = [d_.contact[i].pos[:2] for i in range(d_.ncon)
-                       if d_.contact[i].geom1 in c._peg_geoms
-                       or d_.contact[i].geom2 in c._peg_geoms]
+                pos = _peg_contact_positions(c)
                 cxy = (np.mean(pos, axis=0) - c.hole_pos[:2]) * 1e3 if pos else (np.nan,) * 2
                 t = obs["torque"]
                 rows.append({"r_mm": r, "direction": d, "yaw": y,
@@ -373,16 +371,14 @@ def scale(mode: str) -> Scale:
 
 
 def _variant_env(peg: str, variant: str, timeout: float):
-    from ..zebra import ControlParams, PegInHoleEnv, Scene
+    from ..zebra import ControlParams
+    from .ch5 import _env
     if variant not in VARIANTS:
         raise ValueError(f"unknown variant {variant!r}; expected one of {sorted(VARIANTS)}")
     v = VARIANTS[variant]
-    scene = Scene(peg=peg) if v["grasp_stiffness"] is None else Scene(
-        peg=peg, grasp_stiffness=v["grasp_stiffness"])
+    scene = {} if v["grasp_stiffness"] is None else {"grasp_stiffness": v["grasp_stiffness"]}
     ctl = {k: v[k] for k in ("step_angle_deg", "explore_half_width") if v[k] is not None}
-    control = ControlParams(**ctl)
-    frame = "base" if peg == "cylinder" else "hole"
-    return PegInHoleEnv(scene, control, timeout=timeout, action_frame=frame)
+    return _env(peg, timeout, control=ControlParams(**ctl), **scene)
 
 
 def _diag_dir(mode: str):
@@ -390,15 +386,11 @@ def _diag_dir(mode: str):
     return cache_dir(mode) / "diagnostics"
 
 
-def _tag(*values) -> str:
-    import hashlib
-    return hashlib.sha256(repr(values).encode()).hexdigest()[:8]
-
-
 def variant_samples(peg: str, variant: str, mode: str, seed: int = 0) -> pd.DataFrame:
     """:func:`sensing_samples` of random trials (20 s timeout, cached) of ``peg`` in a cell
     variant of :data:`VARIANTS`."""
     sc = scale(mode)
+    from .ch5 import _tag
     tag = _tag(variant, sorted(VARIANTS[variant].items()), sc.info_trials)
     path = _diag_dir(mode) / f"samples_{peg}_{tag}_s{seed}.csv"
     if path.is_file():
@@ -423,14 +415,9 @@ def variant_perception(peg: str, variant: str, samples: pd.DataFrame, mode: str,
     from ..som import SOM, Phase
     from .ch5 import _key
     sc = scale(mode)
-    X = samples.loc[samples["Fz"] < -0.05 * 9.80665, ["Mx", "My", "Mz"]].to_numpy()
-    scaling = VARIANTS[variant]["scaling"]
-    if scaling is None:
-        from .ch5 import SOM_SCALING as scaling
-    if scaling == "raw":
-        center, spread = np.zeros(3), np.ones(3)
-    else:
-        center, spread = X.mean(axis=0), X.std(axis=0)
+    X = samples.loc[samples["Fz"] < CONTACT_FZ, ["Mx", "My", "Mz"]].to_numpy()
+    from .ch5 import SOM_SCALING, _som_scaling
+    center, spread = _som_scaling(X, VARIANTS[variant]["scaling"] or SOM_SCALING)
     som = SOM(6, 4, topology="hexa", neighborhood="bubble",
               phases=[Phase(int(n), a, r) for n, a, r in sc.som_phases], order="shuffle",
               random_state=np.random.default_rng(_key(f"diag_som_{peg}_{variant}", seed))).fit(
@@ -453,7 +440,7 @@ def information_table(mode: str, seed: int = 0, pegs=("cylinder", "square", "tri
             t = state_information(s, p, action_frame_yaw_deg=0.0)
             if peg == "cylinder":      # its rotation does not matter
                 t = t[t["target"] != "yaw_sign"].reset_index(drop=True)
-            inside = s[s["Fz"] < -0.05 * 9.80665]
+            inside = s[s["Fz"] < CONTACT_FZ]
             c = (float(np.corrcoef(inside["Mz"], inside["yaw_error"])[0, 1])
                  if peg != "cylinder" and inside["yaw_error"].std() > 0 else np.nan)
             occ = angle_segment_occupancy(s)
@@ -490,14 +477,14 @@ def oracle_rates(mode: str, seed: int = 0) -> pd.DataFrame:
 def markov_run(peg: str, mode: str, seed: int = 0, progress: bool = False):
     """The unchanged learner (the chapter's settings) on :class:`OracleState`, the Markov
     control state, in the chapter's cell: returns ``(log, learner)``; the learner's ceiling."""
-    from ..agent import PEG_ACTIONS, LearningPolicy, run_trials
+    from ..agent import LearningPolicy, run_trials
     from . import ch5
     sc = scale(mode)
     timeout = 20.0 if peg == "cylinder" else 30.0
     env = _variant_env(peg, "model", timeout)
     state = OracleState(env)
-    learner = ch5.QLearner(state.n_states, PEG_ACTIONS[peg], **ch5.LEARNER)
-    tag = _tag(peg, sc.markov_trials, sorted(ch5.LEARNER.items()), ch5.TIMEOUT_TERMINAL)
+    learner = ch5._learner(state, peg)
+    tag = ch5._tag(peg, sc.markov_trials, sorted(ch5.LEARNER.items()), ch5.TIMEOUT_TERMINAL)
     log = run_trials(env, state, LearningPolicy(learner), sc.markov_trials,
                      seed=ch5._key(f"markov_{peg}", seed),
                      checkpoint_dir=ch5.cache_dir(mode) / f"markov_{peg}_{tag}_s{seed}",
