@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from sklearn.exceptions import NotFittedError
 
-from replica.baselines import LVQ1Classifier, MLPClassifier, _lvq1_train
+from replica.baselines import LVQ1Classifier, _lvq1_train, backprop_classifier
 
-ESTIMATORS = (LVQ1Classifier, MLPClassifier)
+ESTIMATORS = (LVQ1Classifier, backprop_classifier)
 
 
 def kohonen_easy(d, n_per_class, rng):
@@ -28,10 +29,10 @@ def easy_data():
 
 
 # Bayes error: 16.4 % at d = 2, 11.6 % at d = 4. Measured (seed 0): LVQ1 18.0 / 15.2 %,
-# MLP 16.7 / 12.4 %; a constant prediction gets 50 %.
+# backpropagation 16.7 / 12.4 %; a constant prediction gets 50 %.
 @pytest.mark.parametrize(("cls", "d", "max_error"), [
     (LVQ1Classifier, 2, 0.20), (LVQ1Classifier, 4, 0.17),
-    (MLPClassifier, 2, 0.19), (MLPClassifier, 4, 0.15),
+    (backprop_classifier, 2, 0.19), (backprop_classifier, 4, 0.15),
 ])
 def test_easy_problem_near_bayes_error(easy_data, cls, d, max_error):
     (Xtr, ytr), (Xte, yte) = easy_data[d]
@@ -71,78 +72,79 @@ def test_deterministic(cls):
     Xq = rng.normal(size=(500, 3)) * 2
     a = cls(random_state=42).fit(X, y).predict(Xq)
     b = cls(random_state=42).fit(X, y).predict(Xq)
-    c = cls(random_state=np.random.default_rng(42)).fit(X, y).predict(Xq)
     np.testing.assert_array_equal(a, b)
-    np.testing.assert_array_equal(a, c)
+    if cls is LVQ1Classifier:  # a Generator seeds it like its int
+        c = cls(random_state=np.random.default_rng(42)).fit(X, y).predict(Xq)
+        np.testing.assert_array_equal(a, c)
     # and the seed matters
-    other = cls(random_state=7).fit(X, y)
-    first = cls(random_state=42).fit(X, y)
-    learned = "codebook_" if cls is LVQ1Classifier else "coefs_"
-    assert not np.array_equal(np.asarray(getattr(first, learned)[0]),
-                              np.asarray(getattr(other, learned)[0]))
+    def learned(clf):
+        return clf.codebook_ if cls is LVQ1Classifier else clf[-1].coefs_[0]
+    assert not np.array_equal(learned(cls(random_state=7).fit(X, y)),
+                              learned(cls(random_state=42).fit(X, y)))
 
 
-@pytest.mark.parametrize("cls", ESTIMATORS)
-def test_input_validation(cls):
+def test_lvq_input_validation():
     rng = np.random.default_rng(0)
     X = rng.normal(size=(40, 2))
     y = np.repeat([0, 1], 20)
     Xnan = X.copy()
     Xnan[3, 1] = np.nan
-    with pytest.raises(ValueError, match="X contains 1 NaN"):
-        cls().fit(Xnan, y)
-    with pytest.raises(ValueError, match="X and y have different numbers of samples"):
-        cls().fit(X, y[:-1])
-    with pytest.raises(ValueError, match="at least 2 classes"):
-        cls().fit(X, np.zeros(40))
-    with pytest.raises(ValueError, match="X must be 2-D"):
-        cls().fit(X[:, 0], y)
-    with pytest.raises(ValueError, match="y must be 1-D"):
-        cls().fit(X, np.zeros((40, 2)))
-    with pytest.raises(RuntimeError, match="not fitted"):
-        cls().predict(X)
-    clf = cls(random_state=0).fit(X, y)
-    with pytest.raises(ValueError, match="X must have 2 columns"):
+    with pytest.raises(ValueError, match="Input X contains NaN"):
+        LVQ1Classifier().fit(Xnan, y)
+    with pytest.raises(ValueError, match="inconsistent numbers of samples: \\[40, 39\\]"):
+        LVQ1Classifier().fit(X, y[:-1])
+    with pytest.raises(ValueError, match="y holds 1 class \\(0.0\\); a classifier needs"):
+        LVQ1Classifier().fit(X, np.zeros(40))
+    with pytest.raises(ValueError, match="Expected 2D array, got 1D array"):
+        LVQ1Classifier().fit(X[:, 0], y)
+    with pytest.raises(ValueError, match="y should be a 1d array"):
+        LVQ1Classifier().fit(X, np.zeros((40, 2)))
+    with pytest.raises(ValueError, match="Unknown label type: continuous"):
+        LVQ1Classifier().fit(X, rng.normal(size=40))
+    with pytest.raises(NotFittedError, match="not fitted"):
+        LVQ1Classifier().predict(X)
+    clf = LVQ1Classifier(random_state=0).fit(X, y)
+    with pytest.raises(ValueError, match="X has 3 features, but LVQ1Classifier is expecting 2"):
         clf.predict(rng.normal(size=(5, 3)))
-    with pytest.raises(ValueError, match="X contains"):
+    with pytest.raises(ValueError, match="Input X contains NaN"):
         clf.predict(Xnan)
 
 
-@pytest.mark.parametrize(("cls", "bad"), [
-    (LVQ1Classifier, {"alpha": 0.0}),
-    (LVQ1Classifier, {"n_codebooks": "fived"}),
-    (LVQ1Classifier, {"n_codebooks": 0}),
-    (LVQ1Classifier, {"n_codebooks_per_class": [3, 0]}),
-    (LVQ1Classifier, {"n_codebooks_per_class": 30}),   # more than the 20 samples per class
-    (LVQ1Classifier, {"n_steps": -1}),
-    (LVQ1Classifier, {"allocation": "random"}),
-    (MLPClassifier, {"n_hidden": 0}),
-    (MLPClassifier, {"activation": "relu"}),
-    (MLPClassifier, {"learning_rate": -0.1}),
-    (MLPClassifier, {"batch_size": 0}),
-    (MLPClassifier, {"n_epochs": 2.5}),
+@pytest.mark.parametrize("bad", [
+    {"alpha": 0.0},
+    {"n_codebooks": "fived"},
+    {"n_codebooks": 0},
+    {"n_codebooks_per_class": [3, 0]},
+    {"n_codebooks_per_class": 30},   # more than the 20 samples per class
+    {"n_steps": -1},
+    {"allocation": "random"},
 ])
-def test_bad_hyperparameters(cls, bad):
+def test_lvq_bad_hyperparameters(bad):
     X = np.random.default_rng(0).normal(size=(40, 2))
     y = np.repeat([0, 1], 20)
     with pytest.raises(ValueError, match=next(iter(bad))):
-        cls(**bad).fit(X, y)
+        LVQ1Classifier(**bad).fit(X, y)
 
 
-@pytest.mark.parametrize("cls", ESTIMATORS)
-def test_get_set_params_round_trip(cls):
-    clf = cls(random_state=3)
+def test_lvq_default_codebooks_fit_small_classes():
+    """The 5d default gives a class smaller than its share one vector per sample."""
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(13, 4))          # 5 d = 20 vectors, 10 per class by the even split
+    y = np.repeat([0, 1], [3, 10])
+    clf = LVQ1Classifier(n_steps=10, random_state=0).fit(X, y)
+    np.testing.assert_array_equal(np.bincount(clf.codebook_index_), [3, 10])
+
+
+def test_lvq_get_set_params_round_trip():
+    clf = LVQ1Classifier(random_state=3)
     params = clf.get_params()
     assert params["random_state"] == 3
-    clone = cls(**params)
-    assert clone.get_params() == params
-    key = "alpha" if cls is LVQ1Classifier else "learning_rate"
-    assert clf.set_params(**{key: 0.05}) is clf
-    assert clf.get_params()[key] == 0.05
-    assert cls(**clf.get_params()).get_params() == clf.get_params()
-    with pytest.raises(ValueError, match="invalid parameter"):
+    assert LVQ1Classifier(**params).get_params() == params
+    assert clf.set_params(alpha=0.05) is clf
+    assert clf.get_params()["alpha"] == 0.05
+    with pytest.raises(ValueError, match="Invalid parameter 'nonsense'"):
         clf.set_params(nonsense=1)
-    assert repr(clf).startswith(cls.__name__ + "(")
+    assert repr(clf) == "LVQ1Classifier(alpha=0.05, random_state=3)"
 
 
 def test_lvq_codebook_size_5d():
@@ -201,24 +203,19 @@ def test_lvq_n_steps():
     assert LVQ1Classifier(n_steps=123, random_state=0).fit(X, y).n_steps_ == 123
 
 
-def test_mlp_loss_decreases_and_proba():
+def test_backprop_is_the_table_3_1_network():
+    """8 tanh hidden units, Adam at 0.01, batches of 100, exactly 100 epochs, standardised."""
     X, y = kohonen_easy(2, 300, np.random.default_rng(1))
-    clf = MLPClassifier(n_epochs=30, random_state=0).fit(X, y)
-    assert clf.loss_curve_[-1] < clf.loss_curve_[0]
-    P = clf.predict_proba(X)
+    bp = backprop_classifier(random_state=0).fit(X, y)
+    scaler, mlp = bp[0], bp[-1]
+    np.testing.assert_allclose(scaler.mean_, X.mean(axis=0))
+    assert [w.shape for w in mlp.coefs_] == [(2, 8), (8, 1)]
+    assert (mlp.activation, mlp.solver, mlp.learning_rate_init, mlp.batch_size,
+            mlp.alpha) == ("tanh", "adam", 0.01, 100, 0.0)
+    assert mlp.n_iter_ == 100 and len(mlp.loss_curve_) == 100  # no early stop
+    assert mlp.loss_curve_[-1] < mlp.loss_curve_[0]
+    P = bp.predict_proba(X)
     assert P.shape == (600, 2)
     np.testing.assert_allclose(P.sum(axis=1), 1.0)
-    assert [w.shape for w in clf.coefs_] == [(2, 8), (8, 2)]
-
-
-@pytest.mark.parametrize("kw", [
-    {"activation": "logistic"},
-    {"solver": "sgd", "learning_rate": 0.05},
-    {"batch_size": None, "n_epochs": 500, "learning_rate": 0.05},
-    {"standardize": False},
-])
-def test_mlp_variants_learn(kw):
-    rng = np.random.default_rng(0)
-    X = np.vstack([rng.normal(size=(150, 2)) - [3, 0], rng.normal(size=(150, 2)) + [3, 0]])
-    y = np.repeat([0, 1], 150)
-    assert MLPClassifier(random_state=0, **kw).fit(X, y).score(X, y) >= 0.99
+    short = backprop_classifier(random_state=0, max_iter=7).fit(X, y)
+    assert short[-1].n_iter_ == 7

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from sklearn.exceptions import NotFittedError
 
 from replica.msom import MultiSOMClassifier
 from replica.som import EpochSchedule
@@ -31,7 +32,7 @@ def test_each_map_is_trained_on_its_own_class():
 
 def test_separate_labelling_is_eq_3_6_nearest_map():
     clf, X, y = _fit("separate")
-    np.testing.assert_array_equal(clf.labels_, clf.unit_map_)
+    np.testing.assert_array_equal(clf.label_index_, clf.unit_map_)
     Xt, yt = _two_gaussians(7)
     d = [np.min(np.linalg.norm(Xt[:, None] - m.codebook_[None], axis=2), axis=1)
          for m in clf.maps_]
@@ -43,8 +44,8 @@ def test_joint_labelling_uses_hit_counts():
     clf, X, y = _fit("joint")
     assert clf.hits_.sum() == len(X)
     hit = clf.hits_.sum(1) > 0
-    np.testing.assert_array_equal(clf.labels_[hit], clf.hits_[hit].argmax(1))
-    assert np.all(clf.labels_[~hit] == -1)
+    np.testing.assert_array_equal(clf.label_index_[hit], clf.hits_[hit].argmax(1))
+    assert np.all(clf.label_index_[~hit] == -1)
 
 
 def test_relabel_switches_without_retraining():
@@ -53,7 +54,7 @@ def test_relabel_switches_without_retraining():
     clf.relabel(X, y, "separate")
     assert clf.labeling_ == "separate" and clf.labeling == "joint"
     np.testing.assert_array_equal(clf.codebook_, cb)
-    np.testing.assert_array_equal(clf.labels_, clf.unit_map_)
+    np.testing.assert_array_equal(clf.label_index_, clf.unit_map_)
 
 
 def test_accuracy_near_bayes_on_separated_classes():
@@ -87,14 +88,17 @@ def test_errors():
     X, y = _two_gaussians(0, n=20)
     with pytest.raises(ValueError, match="labeling"):
         MultiSOMClassifier(labeling="both").fit(X, y)
-    with pytest.raises(ValueError, match="two classes"):
+    with pytest.raises(ValueError, match="y holds 1 class"):
         MultiSOMClassifier(2, 2).fit(X, np.zeros(len(X)))
-    with pytest.raises(ValueError, match="40 entries"):
+    with pytest.raises(ValueError, match="inconsistent numbers of samples: \\[40, 5\\]"):
         MultiSOMClassifier(2, 2).fit(X, y[:5])
-    with pytest.raises(RuntimeError, match="not fitted"):
+    with pytest.raises(ValueError, match="Unknown label type: continuous"):
+        MultiSOMClassifier(2, 2).fit(X, np.linspace(0, 1, len(X)))
+    with pytest.raises(NotFittedError, match="not fitted"):
         MultiSOMClassifier().predict(X)
     clf = MultiSOMClassifier(2, 2, phases=EpochSchedule(2), random_state=0).fit(X, y)
-    with pytest.raises(ValueError, match="2 columns"):
+    with pytest.raises(ValueError, match="X has 5 features, but MultiSOMClassifier is "
+                       "expecting 2"):
         clf.predict(np.ones((3, 5)))
     with pytest.raises(ValueError, match="not trained on"):
         clf.relabel(X, np.where(y == "a", "a", "z"))
@@ -107,5 +111,5 @@ def test_params_follow_scikit_learn_conventions():
     clone = MultiSOMClassifier(**p)
     assert clone.get_params() == p
     assert clf.set_params(xdim=4) is clf and clf.xdim == 4
-    with pytest.raises(ValueError, match="invalid parameter"):
+    with pytest.raises(ValueError, match="Invalid parameter"):
         clf.set_params(n_maps=2)

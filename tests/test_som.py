@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from sklearn.exceptions import NotFittedError
 
 from replica.som import SOM, EpochSchedule, Phase, default_phases, lattice_positions
 from replica.sompak import read_cod, read_dat, write_cod, write_dat
@@ -83,21 +84,21 @@ def test_epochs_phase():
 def test_non_finite_input_is_refused(bad):
     X, _ = _blobs()
     X[3, 1] = bad
-    with pytest.raises(ValueError, match="NaN or infinite"):
+    with pytest.raises(ValueError, match="Input X contains (NaN|infinity)"):
         SOM(3, 3, random_state=0).fit(X)
 
 
 def test_empty_and_wrong_shape_are_refused():
-    with pytest.raises(ValueError, match="empty"):
+    with pytest.raises(ValueError, match="Found array with 0 sample"):
         SOM(3, 3).fit(np.empty((0, 2)))
-    with pytest.raises(ValueError, match="2-D"):
+    with pytest.raises(ValueError, match="Expected 2D array"):
         SOM(3, 3).fit(np.ones(5))
 
 
 def test_wrong_dimension_at_mapping_time():
     X, _ = _blobs()
     som = SOM(3, 3, phases=[(500, 0.1, 2)], random_state=0).fit(X)
-    with pytest.raises(ValueError, match="2 columns"):
+    with pytest.raises(ValueError, match="X has 3 features, but SOM is expecting 2"):
         som.winners(np.ones((4, 3)))
 
 
@@ -127,10 +128,10 @@ def test_bad_names_and_phases():
 
 
 def test_unfitted_map_says_so():
-    with pytest.raises(RuntimeError, match="fit"):
+    with pytest.raises(NotFittedError, match="call fit"):
         SOM(2, 2).winners(np.ones((2, 2)))
-    with pytest.raises(RuntimeError, match="label"):
-        SOM(2, 2).set_codebook(np.ones((4, 2))).predict(np.ones((1, 2)))
+    with pytest.raises(NotFittedError, match="call label"):
+        SOM(2, 2).set_codebook(np.ones((4, 2))).predict_label(np.ones((1, 2)))
 
 
 # ---------------------------------------------------------------- training
@@ -208,10 +209,13 @@ def test_labelling_by_hit_counts_and_prediction():
     som.label(X, y)
     assert som.hits_.sum() == len(X)
     assert som.hits_.shape == (36, 3)
-    np.testing.assert_array_equal(som.labels_[som.hits_.sum(1) > 0],
+    np.testing.assert_array_equal(som.label_index_[som.hits_.sum(1) > 0],
                                   som.hits_[som.hits_.sum(1) > 0].argmax(1))
-    assert np.all(som.labels_[som.hits_.sum(1) == 0] == -1)
-    assert som.score(X, y) > 0.99
+    assert np.all(som.label_index_[som.hits_.sum(1) == 0] == -1)
+    assert np.mean(som.predict_label(X) == y) > 0.99
+    # unsupervised, it is a clusterer: the winners of the training rows
+    np.testing.assert_array_equal(som.labels_, som.winners(X))
+    np.testing.assert_array_equal(som.predict(X), som.winners(X))
 
 
 def test_string_labels_and_unlabelled_units():
@@ -219,7 +223,7 @@ def test_string_labels_and_unlabelled_units():
     som.label(np.array([[0.1], [0.2], [19.0]]), np.array(["a", "a", "b"]))
     assert list(som.unit_labels_) == ["a", None, "b"]
     # 9.0 is nearest to the unlabelled unit; prediction uses the nearest labelled one
-    assert list(som.predict(np.array([[9.0], [11.0]]))) == ["a", "b"]
+    assert list(som.predict_label(np.array([[9.0], [11.0]]))) == ["a", "b"]
 
 
 def test_activation_eq_4_1_and_region_map():
@@ -257,7 +261,7 @@ def test_params_round_trip():
     assert params["topology"] == "hexa" and params["xdim"] == 4
     som.set_params(xdim=5)
     assert som.xdim == 5
-    with pytest.raises(ValueError, match="invalid parameter"):
+    with pytest.raises(ValueError, match="Invalid parameter 'size'"):
         som.set_params(size=3)
 
 
@@ -297,8 +301,8 @@ def _three_units():
 def test_second_labels_and_winner_label_classification():
     som = _three_units()
     np.testing.assert_array_equal(som.hits_, [[2, 1], [1, 2], [0, 0]])
-    np.testing.assert_array_equal(som.labels_, [0, 1, -1])
-    np.testing.assert_array_equal(som.second_labels_, [1, 0, -1])
+    np.testing.assert_array_equal(som.label_index_, [0, 1, -1])
+    np.testing.assert_array_equal(som.second_label_index_, [1, 0, -1])
     out = som.classify(np.array([[0.05], [4.0]]), unknown="None")
     assert list(out) == ["a", "None"]  # the winner of 4.0 is the unlabelled unit
 

@@ -1,10 +1,17 @@
-"""The SOM against real SOM_PAK 3.1 runs (../shared/sompak-reference), rule for rule."""
+"""The SOM against real SOM_PAK 3.1 runs (../shared/sompak-reference), rule for rule.
+
+Run C (tests/data/sompak-reference, README there) checks vcal's labelling of tied hit counts.
+"""
+
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from replica.som import SOM, Phase
-from replica.sompak import read_cod, read_dat
+from replica.som import SOM, Phase, labels_from_hits
+from replica.sompak import read_cod, read_dat, vcal_hitlists, vcal_labels
+
+RUN_C = Path(__file__).parent / "data" / "sompak-reference" / "C"
 
 RUNS = {
     # run: (phase 1, phase 2) as in each run's PARAMS.txt
@@ -83,3 +90,87 @@ def test_full_two_phase_run_from_init(sompak_ref):
     expected, _ = read_cod(path / "phase2.cod")
     som = _sompak_mode(init).set_codebook(init.codebook_).train(X, RUNS["B"])
     np.testing.assert_allclose(som.codebook_, expected.codebook_, rtol=1e-3, atol=1e-5)
+
+
+# ---------------------------------------------------------------------- vcal labelling
+def _run_path(request, run):
+    return RUN_C if run == "C" else request.getfixturevalue("sompak_ref") / run
+
+
+def _vcal_case(path):
+    """Winners (the project's own, SOM_PAK mode) and class indices of ``labeled.dat`` on
+    ``phase2.cod``, the classes, the hit counts, and vcal's label index per unit."""
+    X, labels = read_dat(path / "labeled.dat")
+    ref, _ = read_cod(path / "phase2.cod")
+    _, vcal = read_cod(path / "labeled.cod")
+    som = _sompak_mode(ref).set_codebook(ref.codebook_)
+    winners = som.winners(X)
+    classes, y_index = np.unique(labels, return_inverse=True)
+    hits = np.zeros((som.n_units, len(classes)), dtype=np.int64)
+    np.add.at(hits, (winners, y_index), 1)
+    index = {c: k for k, c in enumerate(classes)}
+    expected = np.array([-1 if lab is None else index[lab] for lab in vcal])
+    return winners, y_index, classes, hits, expected
+
+
+def _tied_units(hits):
+    top = hits.max(axis=1)
+    return ((hits == top[:, None]).sum(axis=1) > 1) & (top > 0)
+
+
+def test_run_c_params_match_its_codebook():
+    p = _params(RUN_C)
+    som, _ = read_cod(RUN_C / "phase2.cod")
+    assert (int(p["xdim"]), int(p["ydim"])) == (som.xdim, som.ydim)
+    assert (p["topol"], p["neigh"]) == (som.topology, som.neighborhood)
+
+
+def test_run_c_has_units_with_tied_top_counts():
+    _, _, _, hits, expected = _vcal_case(RUN_C)
+    assert _tied_units(hits).sum() >= 3
+    assert (hits.max(axis=1) == 0).sum() >= 1  # and units that no vector wins
+    assert (expected == -1).sum() == (hits.max(axis=1) == 0).sum()
+
+
+@pytest.mark.parametrize("run", ["A", "B", "C"])
+def test_vcal_labels_reproduce_vcal(request, run):
+    winners, y_index, classes, hits, expected = _vcal_case(_run_path(request, run))
+    got = vcal_labels(winners, y_index, len(classes), n_units=len(hits))
+    np.testing.assert_array_equal(got, expected)
+
+
+def test_vcal_hitlists_reproduce_vcal_numlabs_0():
+    """The whole hit list of every unit, in vcal's order, as ``vcal -numlabs 0`` writes it."""
+    winners, y_index, classes, hits, _ = _vcal_case(RUN_C)
+    _, vcal_all = read_cod(RUN_C / "labeled_all.cod")
+    got = vcal_hitlists(winners, y_index, len(classes), n_units=len(hits))
+    assert [list(classes[h]) for h in got] == [[] if v is None else v.split() for v in vcal_all]
+
+
+def test_sorted_order_argmax_differs_from_vcal_on_run_c():
+    """Ties going to the first class in sorted order is not SOM_PAK's rule: on run C it gives
+    units other labels than vcal (which gives a tie to the label that reached the count first).
+    """
+    _, _, _, hits, expected = _vcal_case(RUN_C)
+    argmax = labels_from_hits(hits)
+    differ = argmax != expected
+    assert differ.sum() >= 1
+    assert _tied_units(hits)[differ].all()  # only on tied units
+
+
+@pytest.mark.parametrize("run", ["A", "B", "C"])
+def test_som_label_in_sompak_mode_is_vcal(request, run):
+    """``SOM.label`` on a map trained as SOM_PAK is (``order="cyclic"``) labels as vcal does,
+    ties included; ``ties="sorted"`` keeps the sorted-order rule."""
+    path = _run_path(request, run)
+    X, labels = read_dat(path / "labeled.dat")
+    ref, _ = read_cod(path / "phase2.cod")
+    _, vcal = read_cod(path / "labeled.cod")
+    som = _sompak_mode(ref).set_codebook(ref.codebook_).label(X, labels)
+    assert list(som.unit_labels_) == list(vcal)
+    if run == "C":
+        sorted_rule = _sompak_mode(ref).set_codebook(ref.codebook_).label(X, labels,
+                                                                           ties="sorted")
+        assert list(sorted_rule.unit_labels_) != list(vcal)
+    with pytest.raises(ValueError, match="ties must be"):
+        som.label(X, labels, ties="first")

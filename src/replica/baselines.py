@@ -10,25 +10,27 @@ The two classifiers here let the replica compute its own values beside the cited
 
 * :class:`LVQ1Classifier`: Kohonen's LVQ1 as in LVQ_PAK 3.1 (``eveninit``/``propinit`` followed
   by ``lvq1``), with ``5 d`` codebook vectors by default.
-* :class:`MLPClassifier`: one hidden layer of 8 ``tanh`` units, a softmax output unit per class,
-  trained by backpropagation (Adam, mini-batches).
+* :func:`backprop_classifier`: scikit-learn's ``MLPClassifier`` set up as that network, one
+  hidden layer of 8 ``tanh`` units trained by backpropagation (Adam, mini-batches, 100 epochs)
+  on standardised inputs.
 
-Both follow scikit-learn's conventions without importing it: hyperparameters stored as given,
-``fit`` returns ``self``, learned state ends in ``_``, ``random_state`` is an int, a
-``numpy.random.Generator`` or ``None``; the same seed gives identical predictions.
+:class:`LVQ1Classifier` is a scikit-learn classifier (``BaseEstimator``, ``ClassifierMixin``):
+it passes ``sklearn.utils.estimator_checks.check_estimator`` and works in ``Pipeline``,
+``cross_val_score`` and ``GridSearchCV``; ``random_state`` is an int, a
+``numpy.random.Generator`` or ``None``, and the same seed gives identical predictions.
 
 Example
 -------
 >>> import numpy as np
->>> from replica.baselines import LVQ1Classifier, MLPClassifier
+>>> from replica.baselines import LVQ1Classifier, backprop_classifier
 >>> rng = np.random.default_rng(0)
 >>> X = np.vstack([rng.normal(size=(500, 2)), rng.normal(size=(500, 2)) * 2 + [2.32, 0]])
 >>> y = np.repeat([0, 1], 500)
 >>> lvq = LVQ1Classifier(random_state=0).fit(X, y)
 >>> lvq.codebook_.shape                                   # 5 d = 10 codebook vectors
 (10, 2)
->>> mlp = MLPClassifier(random_state=0).fit(X, y)
->>> bool(mlp.score(X, y) > 0.75)
+>>> bp = backprop_classifier(random_state=0).fit(X, y)
+>>> bool(bp.score(X, y) > 0.75)
 True
 """
 
@@ -40,45 +42,34 @@ from numbers import Integral, Real
 
 import numpy as np
 from numba import njit
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.neural_network import MLPClassifier
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, validate_data
 
-from ._base import Estimator
 from ._som_kernels import _winner
-from ._validation import as_finite_2d, check_random_state
+from ._validation import check_random_state
 
-__all__ = ["LVQ1Classifier", "MLPClassifier"]
+__all__ = ["LVQ1Classifier", "backprop_classifier"]
 
 
 # ---------------------------------------------------------------------- shared checks
-def _check_Xy(X, y):
-    """``(X, y, classes, y_index)`` validated together; ``y`` must have >= 2 distinct labels."""
-    X = as_finite_2d(X, "X")
-    y = np.asarray(y)
-    if y.ndim == 2 and y.shape[1] == 1:
-        y = y[:, 0]
-    if y.ndim != 1:
-        raise ValueError(f"y must be 1-D (n_samples,), got shape {y.shape}")
-    if len(y) != len(X):
-        raise ValueError(
-            f"X and y have different numbers of samples: X has {len(X)} rows, y has {len(y)}")
-    if y.dtype.kind == "f" and not np.all(np.isfinite(y)):
-        raise ValueError("y contains NaN or infinite labels")
+def _check_Xy(est, X, y):
+    """``(X, classes, y_index)`` validated together; ``y`` must have >= 2 distinct labels."""
+    X, y = validate_data(est, X, y, dtype=np.float64)
+    check_classification_targets(y)
     classes, y_index = np.unique(y, return_inverse=True)
     if len(classes) < 2:
-        raise ValueError(
-            f"y must contain at least 2 classes to train a classifier, got {len(classes)}: "
-            f"{classes.tolist()}")
-    return X, y, classes, y_index.astype(np.int64)
+        raise ValueError(f"y holds 1 class ({classes.tolist()[0]!r}); a classifier needs "
+                         "at least 2")
+    return X, classes, y_index.astype(np.int64)
 
 
 def _check_predict_X(est, X):
-    if getattr(est, "classes_", None) is None:
-        raise RuntimeError(f"this {type(est).__name__} is not fitted yet: call fit(X, y) first")
-    X = as_finite_2d(X, "X")
-    if X.shape[1] != est.n_features_in_:
-        raise ValueError(
-            f"X must have {est.n_features_in_} columns (the number of features seen in fit), "
-            f"got shape {X.shape}")
-    return X
+    check_is_fitted(est, "codebook_")
+    return validate_data(est, X, reset=False, dtype=np.float64)
 
 
 def _is_int(v) -> bool:
@@ -135,7 +126,7 @@ def _knn_agrees(X, y_index, candidates, k):
 
 
 # ---------------------------------------------------------------------- LVQ1
-class LVQ1Classifier(Estimator):
+class LVQ1Classifier(ClassifierMixin, BaseEstimator):
     """Kohonen's LVQ1 with LVQ_PAK 3.1's initialisation and training rule.
 
     **Initialisation** (LVQ_PAK ``eveninit`` / ``propinit``). The codebook vectors of each class
@@ -164,7 +155,9 @@ class LVQ1Classifier(Estimator):
     n_codebooks : int or str, default "5d"
         Total number of codebook vectors. A string ``"<k>d"`` means ``k * n_features``, rounded
         (the thesis: "the number of processing units was chosen to be 5d"); raised to the number
-        of classes if smaller. Ignored when ``n_codebooks_per_class`` is given.
+        of classes if smaller. A class with fewer training samples than its share gets one
+        vector per sample. Ignored when ``n_codebooks_per_class`` is given (which raises if a
+        class has fewer samples than vectors asked for).
     n_codebooks_per_class : int, sequence of int or None, default None
         Vectors per class: one int for every class, or one count per class in the sorted order
         of ``classes_``. Overrides ``n_codebooks`` and ``allocation``.
@@ -197,9 +190,6 @@ class LVQ1Classifier(Estimator):
     n_steps_ : int
         The training length actually used.
     """
-
-    _param_names = ("n_codebooks", "n_codebooks_per_class", "alpha", "n_steps", "n_epochs",
-                    "allocation", "knn", "random_state")
 
     def __init__(
         self,
@@ -278,6 +268,9 @@ class LVQ1Classifier(Estimator):
                 per = 1 + np.floor(share).astype(np.int64)
                 rest = total - per.sum()
                 per[np.argsort(-(share - np.floor(share)), kind="stable")[:rest]] += 1
+            # initial vectors are drawn from a class's samples without replacement, so a class
+            # smaller than its share gets one vector per sample
+            per = np.minimum(per, counts)
         too_many = per > counts
         if np.any(too_many):
             k = int(np.argmax(too_many))
@@ -316,7 +309,7 @@ class LVQ1Classifier(Estimator):
     def fit(self, X, y) -> LVQ1Classifier:
         """Initialise the codebook from class samples, then run ``n_steps_`` LVQ1 steps."""
         self._validate()
-        X, _, classes, y_index = _check_Xy(X, y)
+        X, classes, y_index = _check_Xy(self, X, y)
         rng = check_random_state(self.random_state)
         counts = np.bincount(y_index, minlength=len(classes))
         per = self._per_class(counts, X.shape[1])
@@ -332,7 +325,6 @@ class LVQ1Classifier(Estimator):
         self.codebook_ = codebook
         self.codebook_index_ = cb_index
         self.codebook_labels_ = classes[cb_index]
-        self.n_features_in_ = X.shape[1]
         self.n_steps_ = T
         return self
 
@@ -349,201 +341,27 @@ class LVQ1Classifier(Estimator):
         return self.codebook_labels_[winners]
 
 
-# ---------------------------------------------------------------------- MLP
-ACTIVATIONS = ("tanh", "logistic")
+# ---------------------------------------------------------------------- backpropagation
+def backprop_classifier(random_state=None, **params) -> Pipeline:
+    """The backpropagation network of Table 3.1, as scikit-learn's ``MLPClassifier``.
 
+    One hidden layer of 8 ``tanh`` units (Kohonen et al. 1988 used 8), trained by
+    backpropagation of the cross-entropy with Adam (learning rate 0.01, mini-batches of 100)
+    for a fixed 100 epochs (no early stopping, no L2 penalty), on inputs standardised with the
+    training set's mean and standard deviation. ``params`` override the ``MLPClassifier``
+    settings (for example ``max_iter=50``); ``random_state`` (an int or None) seeds the
+    initial weights and the mini-batch order.
 
-class MLPClassifier(Estimator):
-    """A one-hidden-layer perceptron trained by backpropagation (the "BP" column of Table 3.1).
-
-    With inputs ``x`` (standardised if ``standardize``), the network computes::
-
-        h = f(x W1 + b1)                 f = tanh or logistic, n_hidden units
-        p = softmax(h W2 + b2)           one output per class
-
-    and minimises the mean cross-entropy plus an optional L2 penalty on the weights,
-    ``L = -(1/B) sum_n log p[n, y_n] + (l2 / 2) (|W1|^2 + |W2|^2)``. Backpropagation gives, for a
-    mini-batch of ``B`` rows with one-hot targets ``Y``::
-
-        dZ2 = (p - Y) / B              dW2 = h^T dZ2 + l2 W2     db2 = sum_n dZ2
-        dZ1 = (dZ2 W2^T) * f'(h)       dW1 = x^T dZ1 + l2 W1     db1 = sum_n dZ1
-
-    with ``f'(h) = 1 - h^2`` (tanh) or ``h (1 - h)`` (logistic). The parameters are updated by
-    Adam (Kingma & Ba 2015): ``m <- b1 m + (1 - b1) g``, ``v <- b2 v + (1 - b2) g^2``,
-    ``theta <- theta - lr (m / (1 - b1^t)) / (sqrt(v / (1 - b2^t)) + eps)``, or, with
-    ``solver="sgd"``, by gradient descent with momentum ``v <- mu v - lr g``,
-    ``theta <- theta + v``.
-
-    Weights start Glorot-uniform, ``U(-r, r)`` with ``r = sqrt(6 / (fan_in + fan_out))``, biases at
-    zero. Each epoch visits the training set in a fresh random permutation, in mini-batches of
-    ``batch_size`` (the last one may be smaller); ``batch_size=None`` is full-batch training.
-
-    Parameters
-    ----------
-    n_hidden : int, default 8
-        Hidden units (Kohonen et al. 1988 used 8).
-    activation : {"tanh", "logistic"}, default "tanh"
-    solver : {"adam", "sgd"}, default "adam"
-    learning_rate : float, default 0.01
-    momentum : float, default 0.9
-        Momentum of ``solver="sgd"``.
-    batch_size : int or None, default 100
-    n_epochs : int, default 100
-        Fixed number of passes over the training set (no early stopping).
-    l2 : float, default 0.0
-    standardize : bool, default True
-        Scale every input to zero mean and unit variance using the training set.
-    random_state : int, numpy.random.Generator or None
-        Seed of the initial weights and of the mini-batch order.
-
-    Attributes
-    ----------
-    classes_ : ndarray, shape (n_classes,)
-    coefs_ : list of two ndarrays
-        ``W1`` (n_features, n_hidden) and ``W2`` (n_hidden, n_classes).
-    intercepts_ : list of two ndarrays
-        ``b1`` (n_hidden,) and ``b2`` (n_classes,).
-    mean_, scale_ : ndarray, shape (n_features,)
-        The standardisation (zeros and ones when ``standardize=False``).
-    loss_curve_ : ndarray, shape (n_epochs,)
-        Mean training cross-entropy of each epoch (averaged over its mini-batches).
-    n_features_in_ : int
+    scikit-learn's network has one logistic output for two classes where a softmax over two
+    outputs would be the literal reading; the two are the same model (the softmax depends only
+    on the difference of its two inputs) and the same loss. Running the fixed epochs to the
+    end, ``fit`` warns (``ConvergenceWarning``) that the optimiser was stopped by ``max_iter``:
+    that is the protocol, not a failure.
     """
-
-    _param_names = ("n_hidden", "activation", "solver", "learning_rate", "momentum",
-                    "batch_size", "n_epochs", "l2", "standardize", "random_state")
-
-    def __init__(
-        self,
-        n_hidden: int = 8,
-        *,
-        activation: str = "tanh",
-        solver: str = "adam",
-        learning_rate: float = 0.01,
-        momentum: float = 0.9,
-        batch_size: int | None = 100,
-        n_epochs: int = 100,
-        l2: float = 0.0,
-        standardize: bool = True,
-        random_state=None,
-    ):
-        self.n_hidden = n_hidden
-        self.activation = activation
-        self.solver = solver
-        self.learning_rate = learning_rate
-        self.momentum = momentum
-        self.batch_size = batch_size
-        self.n_epochs = n_epochs
-        self.l2 = l2
-        self.standardize = standardize
-        self.random_state = random_state
-
-    def _validate(self):
-        if not _is_int(self.n_hidden) or self.n_hidden < 1:
-            raise ValueError(f"n_hidden must be a positive int, got {self.n_hidden!r}")
-        if self.activation not in ACTIVATIONS:
-            raise ValueError(f"activation must be one of {ACTIVATIONS}, got {self.activation!r}")
-        if self.solver not in ("adam", "sgd"):
-            raise ValueError(f"solver must be 'adam' or 'sgd', got {self.solver!r}")
-        if not isinstance(self.learning_rate, Real) or not self.learning_rate > 0:
-            raise ValueError(f"learning_rate must be > 0, got {self.learning_rate!r}")
-        if not isinstance(self.momentum, Real) or not 0 <= self.momentum < 1:
-            raise ValueError(f"momentum must be in [0, 1), got {self.momentum!r}")
-        if self.batch_size is not None and (not _is_int(self.batch_size) or self.batch_size < 1):
-            raise ValueError(f"batch_size must be a positive int or None, got {self.batch_size!r}")
-        if not _is_int(self.n_epochs) or self.n_epochs < 1:
-            raise ValueError(f"n_epochs must be a positive int, got {self.n_epochs!r}")
-        if not isinstance(self.l2, Real) or not self.l2 >= 0:
-            raise ValueError(f"l2 must be >= 0, got {self.l2!r}")
-
-    def _hidden(self, Z):
-        if self.activation == "tanh":
-            return np.tanh(Z)
-        return 0.5 * (1.0 + np.tanh(0.5 * Z))  # logistic, overflow-free
-
-    def _forward(self, Xs):
-        W1, W2 = self.coefs_
-        b1, b2 = self.intercepts_
-        H = self._hidden(Xs @ W1 + b1)
-        Z = H @ W2 + b2
-        Z -= Z.max(axis=1, keepdims=True)
-        P = np.exp(Z)
-        P /= P.sum(axis=1, keepdims=True)
-        return H, P
-
-    def fit(self, X, y) -> MLPClassifier:
-        """Train for ``n_epochs`` epochs from seeded Glorot-uniform weights."""
-        self._validate()
-        X, _, classes, y_index = _check_Xy(X, y)
-        rng = check_random_state(self.random_state)
-        n, d = X.shape
-        K, nh = len(classes), self.n_hidden
-        if self.standardize:
-            mean = X.mean(axis=0)
-            scale = X.std(axis=0)
-            scale[scale == 0] = 1.0
-        else:
-            mean, scale = np.zeros(d), np.ones(d)
-        Xs = (X - mean) / scale
-        Y = np.zeros((n, K))
-        Y[np.arange(n), y_index] = 1.0
-
-        r1, r2 = np.sqrt(6.0 / (d + nh)), np.sqrt(6.0 / (nh + K))
-        params = [rng.uniform(-r1, r1, (d, nh)), np.zeros(nh),
-                  rng.uniform(-r2, r2, (nh, K)), np.zeros(K)]
-        self.coefs_ = [params[0], params[2]]
-        self.intercepts_ = [params[1], params[3]]
-        m = [np.zeros_like(p) for p in params]
-        v = [np.zeros_like(p) for p in params]
-        lr, l2 = float(self.learning_rate), float(self.l2)
-        beta1, beta2, eps = 0.9, 0.999, 1e-8
-        B = n if self.batch_size is None else min(int(self.batch_size), n)
-        t = 0
-        losses = np.empty(self.n_epochs)
-        for epoch in range(self.n_epochs):
-            perm = rng.permutation(n)
-            total, n_batches = 0.0, 0
-            for s in range(0, n, B):
-                idx = perm[s:s + B]
-                xb, yb = Xs[idx], Y[idx]
-                H, P = self._forward(xb)
-                total += -np.mean(np.log(np.maximum(P[yb > 0], 1e-300)))
-                n_batches += 1
-                dZ2 = (P - yb) / len(idx)
-                dH = dZ2 @ params[2].T
-                dZ1 = dH * (1.0 - H * H) if self.activation == "tanh" else dH * H * (1.0 - H)
-                grads = [xb.T @ dZ1 + l2 * params[0], dZ1.sum(axis=0),
-                         H.T @ dZ2 + l2 * params[2], dZ2.sum(axis=0)]
-                t += 1
-                if self.solver == "adam":
-                    c1, c2 = 1.0 - beta1 ** t, 1.0 - beta2 ** t
-                    for p, g, mi, vi in zip(params, grads, m, v, strict=True):
-                        mi *= beta1
-                        mi += (1.0 - beta1) * g
-                        vi *= beta2
-                        vi += (1.0 - beta2) * g * g
-                        p -= lr * (mi / c1) / (np.sqrt(vi / c2) + eps)
-                else:
-                    for p, g, mi in zip(params, grads, m, strict=True):
-                        mi *= self.momentum
-                        mi -= lr * g
-                        p += mi
-            losses[epoch] = total / n_batches
-        if not all(np.all(np.isfinite(p)) for p in params):
-            raise FloatingPointError("MLP training produced non-finite weights; "
-                                     "lower learning_rate")
-        self.classes_ = classes
-        self.mean_, self.scale_ = mean, scale
-        self.loss_curve_ = losses
-        self.n_features_in_ = d
-        return self
-
-    def predict_proba(self, X) -> np.ndarray:
-        """Softmax outputs, shape ``(n_samples, n_classes)``, columns in ``classes_`` order."""
-        X = _check_predict_X(self, X)
-        return self._forward((X - self.mean_) / self.scale_)[1]
-
-    def predict(self, X) -> np.ndarray:
-        """The class with the largest output for every row of ``X``."""
-        P = self.predict_proba(X)
-        return self.classes_[np.argmax(P, axis=1)]
+    settings = dict(hidden_layer_sizes=(8,), activation="tanh", solver="adam",
+                    learning_rate_init=0.01, batch_size=100, max_iter=100, alpha=0.0,
+                    tol=0.0, n_iter_no_change=100, shuffle=True)
+    settings.update(params)
+    settings["n_iter_no_change"] = max(settings["n_iter_no_change"], settings["max_iter"])
+    return Pipeline([("standardize", StandardScaler()),
+                     ("mlp", MLPClassifier(random_state=random_state, **settings))])

@@ -55,8 +55,8 @@ from numbers import Integral, Real
 
 import numpy as np
 from numba import njit
+from sklearn.base import BaseEstimator
 
-from ._base import Estimator
 from ._validation import check_random_state
 
 __all__ = ["ElmanNetwork", "gradient", "pattern_loss", "partition_cell", "partition_cells",
@@ -262,7 +262,7 @@ def _check_sequences(sequences, n_symbols: int, name: str = "sequences"):
 
 
 # ---------------------------------------------------------------------- the network
-class ElmanNetwork(Estimator):
+class ElmanNetwork(BaseEstimator):
     """Elman's (1990) simple recurrent network, trained to predict the next symbol.
 
     Parameters
@@ -296,9 +296,6 @@ class ElmanNetwork(Estimator):
         ``"train_mse_per_output"``, and with validation sequences ``"validation_mse"`` and
         ``"validation_mse_per_output"`` (conventions of :meth:`mse`).
     """
-
-    _param_names = ("n_symbols", "n_hidden", "learning_rate", "momentum", "n_epochs",
-                    "initial_context", "init_scale", "shuffle", "random_state")
 
     def __init__(
         self,

@@ -20,9 +20,11 @@ maps gives the class.
 from __future__ import annotations
 
 import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, validate_data
 
-from ._base import Estimator
-from ._validation import as_finite_2d, check_random_state
+from ._validation import check_random_state
 from .som import SOM, labels_from_hits
 
 LABELINGS = ("joint", "separate")
@@ -30,7 +32,7 @@ LABELINGS = ("joint", "separate")
 __all__ = ["MultiSOMClassifier"]
 
 
-class MultiSOMClassifier(Estimator):
+class MultiSOMClassifier(ClassifierMixin, BaseEstimator):
     """MSOM: one self-organizing map per class, labelled separately or jointly.
 
     Parameters
@@ -55,17 +57,13 @@ class MultiSOMClassifier(Estimator):
         All units of all maps, map by map.
     unit_map_ : ndarray of int
         Index into ``classes_`` of the map each unit belongs to.
-    labels_ : ndarray of int
+    label_index_ : ndarray of int
         Label (index into ``classes_``) of each unit; -1 for a unit left unlabelled.
     labeling_ : str
         The labelling in force (see :meth:`relabel`).
     hits_ : ndarray, shape (n_units, n_classes)
         Hit counts of the joint labelling (all zeros for separate labelling).
     """
-
-    _estimator_type = "classifier"
-    _param_names = ("xdim", "ydim", "labeling", "topology", "neighborhood", "phases", "order",
-                    "dtype", "random_state")
 
     def __init__(
         self,
@@ -98,21 +96,19 @@ class MultiSOMClassifier(Estimator):
         """Split ``(X, y)`` by class, train one SOM on each subset, then label the units."""
         if self.labeling not in LABELINGS:
             raise ValueError(f"labeling must be one of {LABELINGS}, got {self.labeling!r}")
-        X = as_finite_2d(X, "X")
-        y = np.asarray(y)
-        if y.ndim != 1 or len(y) != len(X):
-            raise ValueError(f"y must be 1-D with {len(X)} entries (one per row of X), "
-                             f"got shape {y.shape}")
-        self.classes_, yi = np.unique(y, return_inverse=True)
-        if len(self.classes_) < 2:
-            raise ValueError(f"y must hold at least two classes, got {list(self.classes_)}")
+        X, y = validate_data(self, X, y, dtype=np.float64)
+        check_classification_targets(y)
+        classes, yi = np.unique(y, return_inverse=True)
+        if len(classes) < 2:
+            raise ValueError(f"y holds 1 class ({classes.tolist()[0]!r}); a classifier needs "
+                         "at least 2")
         rng = check_random_state(self.random_state)
-        seeds = rng.spawn(len(self.classes_))
-        self.maps_ = [self._map(seeds[k]).fit(X[yi == k]) for k in range(len(self.classes_))]
+        seeds = rng.spawn(len(classes))
+        self.classes_ = classes
+        self.maps_ = [self._map(seeds[k]).fit(X[yi == k]) for k in range(len(classes))]
         self.codebook_ = np.vstack([m.codebook_ for m in self.maps_]).astype(float)
         n = self.xdim * self.ydim
-        self.unit_map_ = np.repeat(np.arange(len(self.classes_)), n)
-        self.n_features_in_ = X.shape[1]
+        self.unit_map_ = np.repeat(np.arange(len(classes)), n)
         return self.relabel(X, y)
 
     def relabel(self, X, y, labeling: str | None = None) -> MultiSOMClassifier:
@@ -137,22 +133,18 @@ class MultiSOMClassifier(Estimator):
         yi = np.searchsorted(self.classes_, y)
         self.hits_ = np.zeros((len(self.codebook_), len(self.classes_)), dtype=np.int64)
         if labeling == "separate":
-            self.labels_ = self.unit_map_.copy()
+            self.label_index_ = self.unit_map_.copy()
         else:
             np.add.at(self.hits_, (self._nearest(X), yi), 1)
-            self.labels_ = labels_from_hits(self.hits_)
+            self.label_index_ = labels_from_hits(self.hits_)
         return self
 
     def _check_fitted(self):
-        if getattr(self, "codebook_", None) is None:
-            raise RuntimeError("this MultiSOMClassifier is not fitted yet: call fit(X, y) first")
+        check_is_fitted(self, "codebook_")
 
     def _check_X(self, X):
         self._check_fitted()
-        X = as_finite_2d(X, "X")
-        if X.shape[1] != self.n_features_in_:
-            raise ValueError(f"X must have {self.n_features_in_} columns, got shape {X.shape}")
-        return X
+        return validate_data(self, X, reset=False, dtype=np.float64)
 
     def _nearest(self, X, mask=None):
         cb = self.codebook_
@@ -168,6 +160,6 @@ class MultiSOMClassifier(Estimator):
     def predict(self, X) -> np.ndarray:
         """Class of the best-matching labelled unit of all maps for each row of ``X``."""
         X = self._check_X(X)
-        ok = self.labels_ >= 0
-        return self.classes_[self.labels_[self._nearest(X, ok)]]
+        ok = self.label_index_ >= 0
+        return self.classes_[self.label_index_[self._nearest(X, ok)]]
 

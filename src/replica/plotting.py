@@ -185,7 +185,7 @@ def umatrix_labels(ax, som, title=None):
     cm = plt.get_cmap("gray_r")
     pos = _hexagons(ax, som, cm(plt.Normalize(u.min(), u.max())(u)))
     for i in range(som.n_units):
-        lab, sec = som.labels_[i], som.second_labels_[i]
+        lab, sec = som.label_index_[i], som.second_label_index_[i]
         if lab < 0:
             ax.plot(pos[i, 0], pos[i, 1], ".", color="tab:red", ms=3)
             continue

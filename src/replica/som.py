@@ -33,9 +33,16 @@ from dataclasses import dataclass
 from numbers import Integral, Real
 
 import numpy as np
+from sklearn.base import (
+    BaseEstimator,
+    ClassNamePrefixFeaturesOutMixin,
+    ClusterMixin,
+    TransformerMixin,
+)
+from sklearn.exceptions import NotFittedError
+from sklearn.utils.validation import check_is_fitted, validate_data
 
 from . import _som_kernels as _k
-from ._base import Estimator
 from ._validation import as_finite_2d, check_random_state
 
 TOPOLOGIES = ("rect", "hexa")
@@ -160,13 +167,20 @@ def _check_lattice(xdim, ydim, topology):
         raise ValueError(f"topology must be one of {TOPOLOGIES}, got {topology!r}")
 
 
-class SOM(Estimator):
-    """A self-organizing map with SOM_PAK 3.1 training rules.
+class SOM(ClassNamePrefixFeaturesOutMixin, TransformerMixin, ClusterMixin, BaseEstimator):
+    """A self-organizing map with SOM_PAK 3.1 training rules, as a scikit-learn estimator.
+
+    Unsupervised, it is a clusterer and a transformer: :meth:`fit` trains the map,
+    :meth:`predict` (and ``fit_predict``) gives every row's best-matching unit, as ``KMeans``
+    gives its nearest centre, and :meth:`transform` its distances to every unit. Calibrated
+    with :meth:`label` (Sect. 3.1.1, "Map labeling"), it classifies: :meth:`classify` (the
+    winner's label) and :meth:`predict_label` (the nearest labelled unit's).
 
     Parameters
     ----------
-    xdim, ydim : int
-        Lattice size (columns, rows); ``xdim * ydim`` units.
+    xdim, ydim : int, default 6 and 4
+        Lattice size (columns, rows); ``xdim * ydim`` units (the default is the chapter 5 map).
+        A unit that wins no sample leaves a gap in the cluster indices.
     topology : {"rect", "hexa"}
         Rectangular or hexagonal lattice.
     neighborhood : {"bubble", "gaussian"}
@@ -184,21 +198,21 @@ class SOM(Estimator):
 
     Attributes
     ----------
-    codebook_ : ndarray, shape (xdim * ydim, dim)
+    codebook_ : ndarray, shape (xdim * ydim, n_features)
         Unit weights, row by row with x fastest.
-    classes_, labels_, second_labels_, hits_ : set by :meth:`label`
+    labels_ : ndarray of int, shape (n_samples,)
+        The best-matching unit of every training row (scikit-learn's clusterer attribute).
+    n_features_in_ : int
+    classes_, label_index_, second_label_index_, hits_ : set by :meth:`label`
         The label values, the label index of every unit (-1: never won), the label with the
         second most hits (-1: none; Sect. 4.3.2 draws it to show overlaps) and the hit counts
         ``hits_[unit, label]``.
     """
 
-    _param_names = ("xdim", "ydim", "topology", "neighborhood", "phases", "order", "dtype",
-                    "random_state")
-
     def __init__(
         self,
-        xdim: int,
-        ydim: int,
+        xdim: int = 6,
+        ydim: int = 4,
         *,
         topology: str = "rect",
         neighborhood: str = "bubble",
@@ -262,14 +276,14 @@ class SOM(Estimator):
 
     # ------------------------------------------------------------------ training
     def _rng(self):
-        if getattr(self, "_rng_", None) is None:
-            self._rng_ = check_random_state(self.random_state)
-        return self._rng_
+        if getattr(self, "_generator", None) is None:
+            self._generator = check_random_state(self.random_state)
+        return self._generator
 
     def init_codebook(self, X) -> SOM:
         """Random initial codebook, uniform in the bounding box of ``X`` (SOM_PAK ``randinit``)."""
         self._validate()
-        X = as_finite_2d(X, "X")
+        X = validate_data(self, X, dtype=(np.float64, np.float32))
         lo, hi = X.min(axis=0), X.max(axis=0)
         u = self._rng().random((self.n_units, X.shape[1]))
         self.codebook_ = (lo + u * (hi - lo)).astype(self.dtype)
@@ -284,18 +298,25 @@ class SOM(Estimator):
                 f"codebook must have {self.n_units} rows for a {self.xdim}x{self.ydim} map, "
                 f"got shape {cb.shape}")
         self.codebook_ = np.array(cb, dtype=self.dtype)
+        self.n_features_in_ = cb.shape[1]
         return self
 
     def fit(self, X, y=None) -> SOM:
         """Initialise the codebook at random from ``X`` and run every training phase.
 
-        ``y`` is ignored (unsupervised); use :meth:`label` to calibrate the map.
+        ``y`` is ignored (unsupervised); use :meth:`label` to calibrate the map. Sets
+        ``labels_``, the winner of every training row.
         """
-        self._rng_ = None
+        self._generator = None
         self._validate()
         self._phases(None, 1)  # refuse a bad schedule before any work
+        X = validate_data(self, X, dtype=(np.float64, np.float32))
+        for name in ("classes_", "label_index_", "second_label_index_", "hits_"):
+            self.__dict__.pop(name, None)  # a refit forgets an earlier calibration
         self.init_codebook(X)
-        return self.train(X)
+        self.train(X)
+        self.labels_ = self.winners(X)
+        return self
 
     def train(self, X, phases=None) -> SOM:
         """Train from the current codebook (retraining), running ``phases`` or ``self.phases``."""
@@ -325,17 +346,27 @@ class SOM(Estimator):
 
     # ------------------------------------------------------------------ mapping
     def _check_fitted(self):
-        if getattr(self, "codebook_", None) is None:
-            raise RuntimeError("this SOM has no codebook yet: call fit() or set_codebook() first")
+        check_is_fitted(self, "codebook_", msg="this SOM has no codebook yet: call fit() or "
+                        "set_codebook() first")
 
     def _check_X(self, X):
         self._check_fitted()
-        X = as_finite_2d(X, "X")
-        if X.shape[1] != self.codebook_.shape[1]:
-            raise ValueError(
-                f"X must have {self.codebook_.shape[1]} columns (the codebook dimension), "
-                f"got shape {X.shape}")
-        return X
+        return validate_data(self, X, reset=False, dtype=(np.float64, np.float32))
+
+    @property
+    def _n_features_out(self) -> int:
+        return self.n_units
+
+    def predict(self, X) -> np.ndarray:
+        """The best-matching unit of every row of ``X`` (the cluster index; see :meth:`winners`).
+
+        For the label of a calibrated map use :meth:`classify` or :meth:`predict_label`.
+        """
+        return self.winners(X)
+
+    def transform(self, X) -> np.ndarray:
+        """Distances of every row of ``X`` to every unit, shape ``(n_samples, n_units)``."""
+        return self.distances(X)
 
     def _best_two(self, X):
         X = self._check_X(X)
@@ -355,6 +386,11 @@ class SOM(Estimator):
         """``(winners, distances)``: each row's best-matching unit and its Euclidean distance."""
         w, d, _ = self._best_two(X)
         return w, d
+
+    def score(self, X, y=None) -> float:
+        """Minus the quantization error of ``X`` (higher is better, as ``KMeans.score``);
+        ``y`` is ignored."""
+        return -self.quantization_error(X)
 
     def quantization_error(self, X) -> float:
         """Mean Euclidean distance from each row of ``X`` to its best-matching unit."""
@@ -382,20 +418,43 @@ class SOM(Estimator):
         return np.exp(-self.distances(X) / (2.0 * sigma**2))
 
     # ------------------------------------------------------------------ labelling
-    def label(self, X, y) -> SOM:
+    def label(self, X, y, ties: str = "auto") -> SOM:
         """Label every unit by the label that wins it most often (Sect. 3.1.1, "Map labeling").
 
-        Hit counts are kept in ``hits_`` (shape ``(n_units, n_classes)``); ties go to the first
-        class in ``classes_`` (sorted); units that never win get label index -1.
+        Hit counts are kept in ``hits_`` (shape ``(n_units, n_classes)``); units that never win
+        get label index -1. ``ties`` says which of several labels with the same top count a
+        unit takes:
+
+        - ``"sompak"``: the one that reached that count first, the rows taken in the given
+          order, as SOM_PAK 3.1's ``vcal`` does (:func:`replica.sompak.vcal_labels`);
+        - ``"sorted"``: the first in ``classes_`` (sorted);
+        - ``"auto"`` (default): ``"sompak"`` for a map trained as SOM_PAK is
+          (``order="cyclic"``), ``"sorted"`` otherwise.
         """
+        if ties not in ("auto", "sompak", "sorted"):
+            raise ValueError(f"ties must be 'auto', 'sompak' or 'sorted', got {ties!r}")
+        if ties == "auto":
+            ties = "sompak" if self.order == "cyclic" else "sorted"
         X = self._check_X(X)
         y = np.asarray(y)
         if y.ndim != 1 or len(y) != len(X):
             raise ValueError(f"y must be 1-D with {len(X)} entries, got shape {y.shape}")
-        self.classes_, yi = np.unique(y, return_inverse=True)
-        self.hits_ = self.hit_counts(X, yi, len(self.classes_))
-        self.labels_ = labels_from_hits(self.hits_)
-        self.second_labels_ = second_labels_from_hits(self.hits_)
+        classes, yi = np.unique(y, return_inverse=True)
+        w = self.winners(X)
+        hits = np.zeros((self.n_units, len(classes)), dtype=np.int64)
+        np.add.at(hits, (w, yi), 1)
+        if ties == "sompak":
+            from .sompak import vcal_hitlists
+
+            lists = vcal_hitlists(w, yi, len(classes), n_units=self.n_units)
+            index = np.array([h[0] if len(h) else -1 for h in lists], dtype=np.int64)
+            second = np.array([h[1] if len(h) > 1 else -1 for h in lists], dtype=np.int64)
+        else:
+            index = labels_from_hits(hits)
+            second = second_labels_from_hits(hits)
+        self.classes_, self.hits_ = classes, hits
+        self.label_index_ = index
+        self.second_label_index_ = second
         return self
 
     def hit_counts(self, X, y_index, n_classes: int) -> np.ndarray:
@@ -410,32 +469,34 @@ class SOM(Estimator):
         """The label value of every unit (``None`` where the unit never won), object array."""
         self._check_labelled()
         out = np.empty(self.n_units, dtype=object)
-        ok = self.labels_ >= 0
-        out[ok] = self.classes_[self.labels_[ok]]
+        ok = self.label_index_ >= 0
+        out[ok] = self.classes_[self.label_index_[ok]]
         return out
 
     def _check_labelled(self):
-        if getattr(self, "labels_", None) is None:
-            raise RuntimeError("this SOM is not labelled yet: call label(X, y) first")
+        self._check_fitted()
+        if getattr(self, "label_index_", None) is None:
+            raise NotFittedError("this SOM is not labelled yet: call label(X, y) first")
 
-    def predict(self, X) -> np.ndarray:
+    def predict_label(self, X) -> np.ndarray:
         """Label of the nearest *labelled* unit for every row of ``X`` (calibrated SOM)."""
         self._check_labelled()
         d = self.distances(X)
-        ok = self.labels_ >= 0
+        ok = self.label_index_ >= 0
         if not ok.any():
-            raise RuntimeError("no unit of this SOM carries a label")
+            raise ValueError("no unit of this SOM carries a label: label(X, y) found no hits")
         d[:, ~ok] = np.inf
-        return self.classes_[self.labels_[np.argmin(d, axis=1)]]
+        return self.classes_[self.label_index_[np.argmin(d, axis=1)]]
 
     def classify(self, X, unknown=None) -> np.ndarray:
         """The winner's label for every row of ``X``, ``unknown`` where the winner has none.
 
         The winner-label rule of Sect. 4.3.2 ("an uncertain response occurs when that unit is
-        unlabeled"), unlike :meth:`predict`, which falls back on the nearest labelled unit.
+        unlabeled"), unlike :meth:`predict_label`, which falls back on the nearest labelled
+        unit.
         """
         self._check_labelled()
-        lab = self.labels_[self.winners(X)]
+        lab = self.label_index_[self.winners(X)]
         out = np.empty(len(lab), dtype=object)
         out[:] = unknown
         out[lab >= 0] = self.classes_[lab[lab >= 0]]

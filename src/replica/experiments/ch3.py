@@ -24,14 +24,16 @@ and a fine-tuning phase over the rest (alpha 0.04, radius a third of the shorter
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from sklearn.exceptions import ConvergenceWarning
 from tqdm.auto import tqdm
 
 from .. import datasets
-from ..baselines import LVQ1Classifier, MLPClassifier
+from ..baselines import LVQ1Classifier, backprop_classifier
 from ..msom import MultiSOMClassifier
 from ..som import SOM, EpochSchedule
 from . import pick_scale
@@ -115,6 +117,11 @@ def figure_3_3_maps(mode: str = "full", seed: int = 0) -> dict:
 
 
 # ---------------------------------------------------------------------------- Table 3.1
+def _label_accuracy(som, X, y) -> float:
+    """Accuracy of a calibrated SOM's nearest-labelled-unit classification."""
+    return float(np.mean(som.predict_label(X) == np.asarray(y)))
+
+
 def _two_class_run(problem, d, seed, sc, baselines):
     rng = np.random.default_rng(seed)
     train_seed, test_seed, model_seed = rng.spawn(3)
@@ -134,13 +141,15 @@ def _two_class_run(problem, d, seed, sc, baselines):
     add("MSOM(1)", msom.relabel(X, y, "separate").score(Xt, yt), 2 * side * side)
     s_one, s_small = s_one.spawn(2)
     one = SOM(2 * side, side, phases=sch, random_state=s_one).fit(X).label(X, y)
-    add("One SOM", one.score(Xt, yt), 2 * side * side)
+    add("One SOM", _label_accuracy(one, Xt, yt), 2 * side * side)
     small = SOM(side, side, phases=sch, random_state=s_small).fit(X).label(X, y)
-    add("One SOM (class-map size)", small.score(Xt, yt), side * side)
+    add("One SOM (class-map size)", _label_accuracy(small, Xt, yt), side * side)
     if baselines:
         lvq = LVQ1Classifier(random_state=s_lvq).fit(X, y)
         add("LVQ1 (replica)", lvq.score(Xt, yt), 5 * d)
-        mlp = MLPClassifier(n_hidden=8, random_state=s_mlp).fit(X, y)
+        with warnings.catch_warnings():  # 100 epochs by protocol, converged or not
+            warnings.filterwarnings("ignore", category=ConvergenceWarning)
+            mlp = backprop_classifier(random_state=int(s_mlp.integers(2**31))).fit(X, y)
         add("BP (replica)", mlp.score(Xt, yt), 8)
     return rows
 
@@ -292,7 +301,7 @@ def sonar(mode: str = "full", seed: int = 0, *, data_dir=None,
             separate = msom.relabel(X, y, "separate").score(Xt, yt)
             one = SOM(12, 6, phases=sch, random_state=b).fit(X).label(X, y)
             for method, acc in (("MSOM separate", separate), ("MSOM joint", joint),
-                                ("One SOM 12x6", one.score(Xt, yt))):
+                                ("One SOM 12x6", _label_accuracy(one, Xt, yt))):
                 rows.append({"seed": s, "split": split, "method": method,
                              "accuracy": 100.0 * acc})
     return pd.DataFrame(rows)
