@@ -214,3 +214,21 @@ def test_the_project_claims_table_is_the_thesis_ledger(shared_dir):
     from .conftest import PROJECT
     ours = (PROJECT / "data" / "thesis_claims.csv").read_bytes()
     assert ours == (shared_dir / "thesis" / "claims.csv").read_bytes()
+
+
+def test_a_new_run_starts_its_records_afresh(project):
+    """What a superseded run of a notebook recorded never reaches the next run's ledger."""
+    run = figures.begin("ch03_learning", mode="full", seed=0)
+    claims.record("c3.1-a", 16.4)
+    claims.assume("an old SOM schedule")
+    figures.save(pd.DataFrame({"a": [1]}), "tab3.old")
+    other = figures.begin("ch04_contact", mode="full", seed=0)
+    claims.record("c4.1-x", 1.0)
+    figures.save(pd.DataFrame({"b": [2]}), "tab4.1")
+    figures.begin("ch03_learning", mode="full", seed=0)
+    claims.record("c3.1-b", 20.0)
+    data = json.loads((run.out / "claims" / "ch03_learning.json").read_text())
+    assert list(data["claims"]) == ["c3.1-b"] and data["assumptions"] == []
+    manifest = json.loads((run.out / "MANIFEST.json").read_text())
+    assert list(manifest) == ["ch4/tab4.1.csv"]  # the other notebook's entries stay
+    assert (other.out / "claims" / "ch04_contact.json").exists()

@@ -92,10 +92,23 @@ class BookRun:
 
 def begin(notebook: str, mode: str = "quick", seed: int = 0, params: dict | None = None,
           out: str | os.PathLike | None = None) -> BookRun:
-    """Open the run that :func:`save` and :func:`replica.claims.record` write into."""
+    """Open the run that :func:`save` and :func:`replica.claims.record` write into.
+
+    A run starts its records afresh: the claims, assumptions and controls an earlier run of
+    ``notebook`` recorded in the same place are dropped, and so are its entries in
+    ``MANIFEST.json`` (its files stay until this run writes them again), so nothing a
+    superseded version recorded survives into the ledger.
+    """
     global _current
     _current = BookRun(notebook, mode, int(seed), dict(params or {}), out)
     _current.chapter_dir.mkdir(parents=True, exist_ok=True)
+    (_current.out / "claims" / f"{notebook}.json").unlink(missing_ok=True)
+    manifest = _current.out / "MANIFEST.json"
+    if manifest.exists():
+        entries = json.loads(manifest.read_text())
+        kept = {k: v for k, v in entries.items() if v.get("notebook") != notebook}
+        if len(kept) != len(entries):
+            manifest.write_text(json.dumps(kept, indent=1) + "\n")
     return _current
 
 
