@@ -299,8 +299,9 @@ for text in [
     claims.assume(text)
 
 tasks = ch5.run_all(mode, seed, workers=2, progress=False)
-replica.figures.save(tasks, "ch5.3-tasks")
-print(f"{len(tasks)} tasks, {tasks.finished_s.max() / 60:.1f} min of wall time")
+# the wall times are the run's log (beside the cache), not a result: they differ run to run
+print(f"{len(tasks)} tasks, {tasks.finished_s.max() / 60:.1f} min of wall time "
+      f"(log: {ch5.cache_dir(mode).name}/run_all_s{seed}.csv)")
 
 # %% [markdown]
 # ### The feature maps (Figs. 5.14/5.15, 5.22/5.23, 5.28/5.29)

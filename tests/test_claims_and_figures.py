@@ -232,3 +232,32 @@ def test_a_new_run_starts_its_records_afresh(project):
     manifest = json.loads((run.out / "MANIFEST.json").read_text())
     assert list(manifest) == ["ch4/tab4.1.csv"]  # the other notebook's entries stay
     assert (other.out / "claims" / "ch04_contact.json").exists()
+
+
+def test_run_log_and_run_statement(project):
+    from replica import reproduce
+
+    run = figures.begin("ch03_learning", mode="full", seed=0)
+    figures.save(pd.DataFrame({"a": [1]}), "tab3.1")
+    figures.begin("ch04_contact", mode="full", seed=0)
+    figures.save(pd.DataFrame({"b": [2]}), "tab4.1")
+    log = reproduce.log_run(run.out, "ch03_learning", "full", 0, 754.3)
+    entry = json.loads(log.read_text())["ch03_learning"]
+    assert entry["wall_s"] == 754.3 and entry["mode"] == "full" and entry["seed"] == 0
+    assert entry["machine"]["cores"] >= 1 and entry["machine"]["memory_gib"] > 0
+    text = "\n".join(claims.run_statement(run.out))
+    assert "| ch03_learning | full | 0 |" in text and "12.6 min" in text
+    assert "| ch04_contact | full | 0 |" in text and "not logged" in text  # ran, not logged
+    assert "Software: " in text and "numpy" in text
+    assert "The run log" not in text
+
+
+def test_results_paragraph_counts_the_experiment_tier():
+    ledger = pd.DataFrame({
+        "id": ["c3.1-a", "c3.1-b", "c3.5-c", "c4.1-x"],
+        "tier": ["experiment", "experiment", "by construction", "experiment"],
+        "verdict": ["reproduced", "deviates", "reproduced", "not-run"]})
+    lines = claims.results_paragraph(ledger)
+    assert lines[0] == ("- **Chapter 3**: 1 of 2 rerun experiments reproduced; deviating: "
+                        "c3.1-b.")
+    assert lines[1] == "- **Chapter 4**: 0 of 1 rerun experiments reproduced; not run: 1."

@@ -66,7 +66,7 @@ def test_table_3_1_smoke_is_seeded_and_complete():
     a = ch3.table_3_1("smoke", seed=5, progress=False)
     b = ch3.table_3_1("smoke", seed=5, progress=False)
     pd.testing.assert_frame_equal(a, b)
-    assert set(a["method"]) == {"Theory", "One SOM", "One SOM (class-map size)", "MSOM(1)",
+    assert set(a["method"]) == {"Theory", "One SOM", "One SOM (2x units)", "MSOM(1)",
                                 "MSOM(2)", "LVQ1 (replica)", "BP (replica)"}
     assert a.loc[a.method == "Theory", "error"].tolist() == pytest.approx(
         [100 * datasets.bayes_error(p, 2) for p in ("easy", "hard")])
@@ -91,3 +91,27 @@ def test_vowel_nearest_neighbour_is_robinsons(shared_dir):
 def test_unknown_mode():
     with pytest.raises(ValueError, match="mode"):
         ch3.table_3_1("huge")
+
+
+def test_schedule_variants_change_only_what_they_name():
+    base = ch3._variant_schedule(500, None)
+    assert base == ch3.schedule(500)
+    tenth = ch3._variant_schedule(500, {"epochs_factor": 0.1, "tuning_alpha": 0.01})
+    assert tenth.epochs == pytest.approx(50) and tenth.tuning_alpha == 0.01
+    assert tenth.ordering_alpha == base.ordering_alpha
+    assert set(ch3.SCHEDULE_VARIANTS["chapter recipe"]) == set()
+
+
+def test_schedule_sensitivity_reruns_the_claims_runs(shared_dir):
+    """The recipe row of the sensitivity is the claims' own run; another schedule differs."""
+    variants = {"chapter recipe": {}, "a tenth of the epochs": {"epochs_factor": 0.1}}
+    sens = ch3.schedule_sensitivity("smoke", 3, data_dir=shared_dir / "data",
+                                    variants=variants, progress=False)
+    assert list(sens.columns) == ["schedule", "problem", "split", "method", "mean", "std", "n"]
+    assert len(sens) == 2 * (6 + 2)  # 2 splits x 3 sonar methods + 2 vowel methods
+    own = ch3.summarise(ch3.sonar("smoke", 3, data_dir=shared_dir / "data", progress=False),
+                        ["split", "method"], "accuracy")
+    rec = sens[(sens.schedule == "chapter recipe") & (sens.problem == "sonar")]
+    np.testing.assert_allclose(rec["mean"].to_numpy(), own["mean"].to_numpy())
+    other = sens[(sens.schedule == "a tenth of the epochs") & (sens.problem == "sonar")]
+    assert not np.allclose(other["mean"].to_numpy(), own["mean"].to_numpy())

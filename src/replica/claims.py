@@ -302,6 +302,72 @@ def summary_markdown(ledger: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def results_paragraph(ledger: pd.DataFrame) -> list[str]:
+    """What was reproduced and what was not, chapter by chapter, counted on the *experiment*
+    tier (the thesis's experiments rerun), with the claims that deviate; the causes are given
+    claim by claim under each chapter's "What deviates and why"."""
+    lines = []
+    exp = ledger[ledger["tier"] == "experiment"] if "tier" in ledger else ledger
+    chap = exp["id"].str.extract(r"^c(\d+)")[0]
+    for c in sorted(chap.unique(), key=int):
+        part = exp[chap == c]
+        n_rep = int((part["verdict"] == "reproduced").sum())
+        dev = part.loc[part["verdict"] == "deviates", "id"].tolist()
+        inc = part.loc[part["verdict"] == "inconclusive", "id"].tolist()
+        todo = int((part["verdict"] == "not-run").sum())
+        text = (f"- **Chapter {c}**: {n_rep} of {len(part)} rerun experiments reproduced"
+                + (f"; deviating: {', '.join(dev)}" if dev else "")
+                + (f"; inconclusive: {', '.join(inc)}" if inc else "")
+                + (f"; not run: {todo}" if todo else "") + ".")
+        lines.append(text)
+    lines += ["", "Each deviation's cause, as measured, is in its note (the chapter sections "
+              "below, \"What deviates and why\"); a claim of another tier is not counted here."]
+    return lines
+
+
+def run_statement(root: Path) -> list[str]:
+    """The run behind the values: per notebook its mode, seed, commit, wall time and machine
+    (from ``RUN.json``), and the software versions (from ``MANIFEST.json``)."""
+    log_path, manifest_path = root / "RUN.json", root / "MANIFEST.json"
+    out = ["## The run", ""]
+    log = json.loads(log_path.read_text()) if log_path.exists() else {}
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    unlogged = {}
+    for rec in manifest.values():
+        if rec.get("notebook") not in log:
+            unlogged.setdefault(rec.get("notebook"), set()).add(
+                (rec.get("mode"), rec.get("seed"), rec.get("git_commit", "unknown")))
+
+    def short(commit):
+        return f"`{commit[:12]}{'+dirty' if commit.endswith('+dirty') else ''}`"
+
+    out += ["| notebook | mode | seed | commit | wall time | finished | machine |",
+            "|---|---|---:|---|---:|---|---|"]
+    for nb, r in log.items():
+        m = r.get("machine", {})
+        mach = f"{m.get('cores', '?')} cores, {m.get('memory_gib', '?')} GiB, {m.get('cpu', '?')}"
+        out.append(f"| {nb} | {r['mode']} | {r['seed']} | {short(r['commit'])} | "
+                   f"{r['wall_s'] / 60:.1f} min | {r['finished']} | {mach} |")
+    for nb, runs in sorted(unlogged.items(), key=lambda kv: str(kv[0])):
+        for mode, seed, commit in sorted(runs, key=str):
+            out.append(f"| {nb} | {mode} | {seed} | {short(commit)} | not logged | | |")
+    commits = {r["commit"] for r in log.values()} | {c for runs in unlogged.values()
+                                                      for _, _, c in runs}
+    out += ["", "The values come from one commit." if len(commits) == 1 else
+            f"The values come from {len(commits)} commits (see the table)."]
+    if manifest:
+        versions = {}
+        for rec in manifest.values():
+            for k, v in rec.get("versions", {}).items():
+                versions.setdefault(k, set()).add(v)
+        if versions:
+            out.append("Software: " + ", ".join(f"{k} {'/'.join(sorted(v))}"
+                                                for k, v in sorted(versions.items())) + ".")
+    out += ["Where a mode cuts the thesis's protocol (fewer trials or seeds, shorter "
+            "timeouts), its notebook's assumptions below say so.", ""]
+    return out
+
+
 #: values longer than this are shortened in the tables and given in full below them
 LONG_VALUE = 80
 
@@ -329,10 +395,15 @@ def write_reproduction(root: str | os.PathLike, path: str | os.PathLike) -> str:
         "(`data/claim_tiers.csv`) says what kind of evidence a value is: *experiment*, *printed",
         "value*, *by construction*, *calibrated* or *lenient rule*.",
         "",
+        "## Results",
+        "",
+        *results_paragraph(ledger),
+        "",
         "## Summary",
         "",
         summary_markdown(ledger),
         "",
+        *run_statement(root),
     ]
     ch = ledger["id"].str.extract(r"^c(\d+)")[0]
     for chap in sorted(ch.unique(), key=int):

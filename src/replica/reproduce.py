@@ -17,15 +17,18 @@ change to the evidence tiers or to the report's layout, never to a result).
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import platform
 import sys
 import time
+from datetime import UTC, datetime
 from pathlib import Path
 
 from .claims import build_ledger, summary_markdown, update_readme_summary, write_reproduction
 from .figures import MODES, figures_root, project_root
 
-__all__ = ["chapters", "run_notebook", "main"]
+__all__ = ["chapters", "run_notebook", "log_run", "machine", "main"]
 
 
 def chapters(root: Path | None = None) -> dict[str, Path]:
@@ -68,6 +71,40 @@ def run_notebook(source: Path, mode: str, seed: int = 0, root: Path | None = Non
             os.environ["REPLICA_PROJECT_ROOT"] = env_root
     src_ipynb.unlink()
     return out
+
+
+def machine() -> dict:
+    """The machine a run ran on: CPU model, cores, memory (GiB) and platform."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
+    except (ValueError, OSError, AttributeError):
+        memory = float("nan")
+    return {"cpu": cpu, "cores": os.cpu_count(), "memory_gib": round(memory, 1),
+            "platform": platform.platform()}
+
+
+def log_run(froot: Path, notebook: str, mode: str, seed: int, wall_s: float) -> Path:
+    """Add one notebook's run to ``RUN.json`` beside the figures: its wall time, when it
+    finished, the commit and the machine. A log, not a result (it differs run to run); the
+    report's run statement is built from it."""
+    from .figures import _git_commit
+
+    path = Path(froot) / "RUN.json"
+    log = json.loads(path.read_text()) if path.exists() else {}
+    log[notebook] = {"mode": mode, "seed": seed, "wall_s": round(wall_s, 1),
+                     "finished": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
+                     "commit": _git_commit(), "machine": machine()}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(dict(sorted(log.items())), indent=1) + "\n")
+    return path
 
 
 def finish_ledger(mode: str, root: Path | None = None):
@@ -119,8 +156,9 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         print(f"[reproduce] {ch} ({known[ch].name}) mode={mode} seed={ns.seed}", flush=True)
         out = run_notebook(known[ch], mode, ns.seed, root)
-        print(f"[reproduce] {ch} done in {time.perf_counter() - t0:.0f} s -> "
-              f"{out.relative_to(root)}", flush=True)
+        wall = time.perf_counter() - t0
+        log_run(figures_root(mode, root), known[ch].stem, mode, ns.seed, wall)
+        print(f"[reproduce] {ch} done in {wall:.0f} s -> {out.relative_to(root)}", flush=True)
     ledger = finish_ledger(mode, root)
     print(summary_markdown(ledger))
     return 0

@@ -40,10 +40,14 @@ from . import pick_scale
 
 __all__ = ["Scale", "SCALES", "SCHEDULE", "MAP_SIDE", "figure_3_2", "figure_3_3_maps",
            "table_3_1", "summarise_table_3_1", "table_3_1_order_claims", "cell_stats",
-           "cited_table_3_1", "sonar", "table_3_2", "nearest_neighbour_vowel", "summarise"]
+           "cited_table_3_1", "sonar", "table_3_2", "nearest_neighbour_vowel", "summarise",
+           "ONE_SOM_DOUBLE", "SCHEDULE_VARIANTS", "schedule_sensitivity"]
 
 #: Side of the square class maps of Table 3.1, by dimension (Sect. 3.2.3: 6x6, 8x8, 10x10).
 MAP_SIDE = {2: 6, 4: 8, 6: 10}
+
+#: Table 3.1's sensitivity column: a single calibrated SOM with the units of both class maps
+ONE_SOM_DOUBLE = "One SOM (2x units)"
 
 #: The training schedule chapter 3 leaves open, shared by all its maps: the recipe the thesis
 #: prints for its other maps (see :class:`replica.som.EpochSchedule`).
@@ -139,11 +143,11 @@ def _two_class_run(problem, d, seed, sc, baselines):
     msom = MultiSOMClassifier(side, side, phases=sch, random_state=s_msom).fit(X, y)
     add("MSOM(2)", msom.score(Xt, yt), 2 * side * side)
     add("MSOM(1)", msom.relabel(X, y, "separate").score(Xt, yt), 2 * side * side)
-    s_one, s_small = s_one.spawn(2)
-    one = SOM(2 * side, side, phases=sch, random_state=s_one).fit(X).label(X, y)
-    add("One SOM", _label_accuracy(one, Xt, yt), 2 * side * side)
-    small = SOM(side, side, phases=sch, random_state=s_small).fit(X).label(X, y)
-    add("One SOM (class-map size)", _label_accuracy(small, Xt, yt), side * side)
+    s_double, s_one = s_one.spawn(2)
+    one = SOM(side, side, phases=sch, random_state=s_one).fit(X).label(X, y)
+    add("One SOM", _label_accuracy(one, Xt, yt), side * side)
+    double = SOM(2 * side, side, phases=sch, random_state=s_double).fit(X).label(X, y)
+    add(ONE_SOM_DOUBLE, _label_accuracy(double, Xt, yt), 2 * side * side)
     if baselines:
         lvq = LVQ1Classifier(random_state=s_lvq).fit(X, y)
         add("LVQ1 (replica)", lvq.score(Xt, yt), 5 * d)
@@ -160,11 +164,12 @@ def table_3_1(mode: str = "full", seed: int = 0, *, baselines: bool = True,
 
     Per run: 2000 training and 2000 test samples per class (fresh, from the run's seed); one
     SOM per class of size 6x6, 8x8 or 10x10 for d = 2, 4, 6, trained 25 epochs on its class and
-    labelled separately (MSOM(1)) or jointly (MSOM(2)); one calibrated SOM with as many units as
-    both class maps together (``2 side x side``), trained 25 epochs on all data and labelled by
-    hit counts (and, as a check of that reading, one of a single class map's size,
-    ``side x side``); and, with ``baselines``, the replica's LVQ1 (5d codebook vectors) and an
-    MLP with 8 hidden units (backpropagation), in place of the values Kohonen et al. (1988) report.
+    labelled separately (MSOM(1)) or jointly (MSOM(2)); one calibrated SOM of the size the text
+    states ("The studied size is 6x6, 8x8, and 10x10"), trained 25 epochs on all data and
+    labelled by hit counts (and, as a sensitivity check, one with as many units as both class
+    maps together, ``2 side x side``: ``ONE_SOM_DOUBLE``); and, with ``baselines``, the
+    replica's LVQ1 (5d codebook vectors) and the backpropagation network with 8 hidden units,
+    in place of the values Kohonen et al. (1988) report.
     """
     sc = scale(mode)
     jobs = [(p, d, s) for p in ("easy", "hard") for d in sc.dims for s in _seeds(mode, seed)]
@@ -185,7 +190,7 @@ def summarise(runs: pd.DataFrame, by: list[str], value: str) -> pd.DataFrame:
 
 
 TABLE_3_1_COLUMNS = ["Theory", "One SOM", "MSOM(1)", "MSOM(2)", "BP (replica)",
-                     "LVQ1 (replica)", "One SOM (class-map size)"]
+                     "LVQ1 (replica)", ONE_SOM_DOUBLE]
 
 #: Claim-id keys of the Table 3.1 methods (``c3.1-<key>-<problem>-d<d>``).
 TABLE_3_1_CLAIM_KEYS = {"Theory": "theory", "One SOM": "onesom", "MSOM(1)": "msom1",
@@ -248,10 +253,12 @@ def table_3_1_order_claims(runs: pd.DataFrame, thesis: pd.DataFrame) -> dict:
     if len(dims) > 1:
         degrades = easy["One SOM"][-1] >= easy["One SOM"][0]
         falls = all(easy[m][-1] < easy[m][0] for m in ("MSOM(1)", "MSOM(2)"))
-        out["c3.1-order-onesom-degrades"] = (
-            bool(degrades and falls),
-            f"easy, d = {dims}: one SOM {fmt(easy['One SOM'])}; MSOM(1) {fmt(easy['MSOM(1)'])}; "
-            f"MSOM(2) {fmt(easy['MSOM(2)'])}")
+        text = (f"easy, d = {dims}: one SOM {fmt(easy['One SOM'])}; MSOM(1) "
+                f"{fmt(easy['MSOM(1)'])}; MSOM(2) {fmt(easy['MSOM(2)'])}")
+        if (runs.method == ONE_SOM_DOUBLE).any():
+            double = [cell_stats(runs, "easy", d, ONE_SOM_DOUBLE)[0] for d in dims]
+            text += f"; one SOM with 2x the units {fmt(double)}"
+        out["c3.1-order-onesom-degrades"] = (bool(degrades and falls), text)
     le = all(a <= b for a, b in zip(easy["MSOM(2)"], easy["MSOM(1)"]))
     out["c3.1-order-msom2-le-msom1"] = (
         bool(le), f"easy, d = {dims}: MSOM(2) {fmt(easy['MSOM(2)'])} vs MSOM(1) "
@@ -275,7 +282,7 @@ def _sonar_random_halves(data, rng):
     return is_train
 
 
-def sonar(mode: str = "full", seed: int = 0, *, data_dir=None,
+def sonar(mode: str = "full", seed: int = 0, *, data_dir=None, schedule_kw: dict | None = None,
           progress: bool = True) -> pd.DataFrame:
     """Sonar test accuracy (%), one row per run, split and method.
 
@@ -285,10 +292,11 @@ def sonar(mode: str = "full", seed: int = 0, *, data_dir=None,
     Gorman & Sejnowski's aspect-angle-independent results were obtained. For each: two 6x6 maps
     trained 500 epochs each on their class, labelled separately and jointly; one 12x6 map (the
     same 72 units) trained 500 epochs on all training data and labelled by hit counts.
+    ``schedule_kw`` changes the training schedule (see :data:`SCHEDULE_VARIANTS`).
     """
     sc = scale(mode)
     data = datasets.load_sonar(data_dir)
-    sch = schedule(sc.epochs_sonar)
+    sch = _variant_schedule(sc.epochs_sonar, schedule_kw)
     rows = []
     for s in tqdm(_seeds(mode, seed), desc="sonar", disable=not progress):
         split_rng, a, b = np.random.default_rng(s).spawn(3)
@@ -317,16 +325,17 @@ def nearest_neighbour_vowel(data_dir=None) -> float:
 
 
 def table_3_2(mode: str = "full", seed: int = 0, *, data_dir=None,
-              progress: bool = True) -> pd.DataFrame:
+              schedule_kw: dict | None = None, progress: bool = True) -> pd.DataFrame:
     """Vowel test accuracy (%), one row per run and method.
 
     Eleven 3x3 maps (99 units), one per vowel, trained 2200 epochs each and labelled jointly;
     one 10x10 map (100 units) trained 2200 epochs on all 528 training frames and labelled by hit
     counts. Standard split: 8 training speakers (528 frames), 7 test speakers (462 frames).
+    ``schedule_kw`` changes the training schedule (see :data:`SCHEDULE_VARIANTS`).
     """
     sc = scale(mode)
     data = datasets.load_vowel(data_dir)
-    sch = schedule(sc.epochs_vowel)
+    sch = _variant_schedule(sc.epochs_vowel, schedule_kw)
     rows = []
     for s in tqdm(_seeds(mode, seed), desc="Table 3.2", disable=not progress):
         a, b = np.random.default_rng(s).spawn(2)
@@ -337,8 +346,53 @@ def table_3_2(mode: str = "full", seed: int = 0, *, data_dir=None,
         rows.append({"seed": s, "method": "Multiple SOM", "units": 99,
                      "accuracy": 100.0 * msom.score(data.X_test, data.y_test)})
         rows.append({"seed": s, "method": "Single SOM", "units": 100,
-                     "accuracy": 100.0 * one.score(data.X_test, data.y_test)})
+                     "accuracy": 100.0 * _label_accuracy(one, data.X_test, data.y_test)})
     return pd.DataFrame(rows)
+
+
+#: Training schedules for the sonar and vowel sensitivity (the thesis prints the epochs only):
+#: keyword changes to :data:`SCHEDULE`, plus ``epochs_factor`` scaling the printed length.
+SCHEDULE_VARIANTS = {
+    "chapter recipe": {},
+    "tuning alpha 0.01": {"tuning_alpha": 0.01},
+    "tuning alpha 0.1": {"tuning_alpha": 0.1},
+    "ordering alpha 0.05": {"ordering_alpha": 0.05},
+    "ordering half the steps": {"ordering_fraction": 0.5},
+    "tuning radius 1": {"tuning_radius": 1.0},
+    "a tenth of the epochs": {"epochs_factor": 0.1},
+}
+
+
+def _variant_schedule(epochs: float, schedule_kw: dict | None) -> EpochSchedule:
+    kw = dict(SCHEDULE, **(schedule_kw or {}))
+    factor = kw.pop("epochs_factor", 1.0)
+    return EpochSchedule(epochs * factor, **kw)
+
+
+def schedule_sensitivity(mode: str = "full", seed: int = 0, *, data_dir=None,
+                         variants: dict | None = None, progress: bool = True) -> pd.DataFrame:
+    """Sonar and vowel accuracy (%) under each training schedule of ``variants``.
+
+    The thesis prints the training lengths (500 and 2200 epochs) but not the learning rates,
+    radii or the split between ordering and fine tuning. Each variant reruns :func:`sonar` and
+    :func:`table_3_2` with the same seeds; columns ``schedule, problem, split, method, mean,
+    std, n`` (``split`` is ``"standard"`` for the vowel data).
+    """
+    variants = SCHEDULE_VARIANTS if variants is None else variants
+    out = []
+    for name, kw in tqdm(variants.items(), desc="schedules", disable=not progress):
+        son = summarise(sonar(mode, seed, data_dir=data_dir, schedule_kw=kw, progress=False),
+                        ["split", "method"], "accuracy")
+        vow = summarise(table_3_2(mode, seed, data_dir=data_dir, schedule_kw=kw,
+                                  progress=False), ["method"], "accuracy")
+        son.insert(0, "problem", "sonar")
+        vow.insert(0, "split", "standard")
+        vow.insert(0, "problem", "vowel")
+        for part in (son, vow):
+            part.insert(0, "schedule", name)
+            out.append(part)
+    return pd.concat(out, ignore_index=True)[["schedule", "problem", "split", "method", "mean",
+                                              "std", "n"]]
 
 
 #: Robinson (1989) as cited in Table 3.2: (classifier, hidden/total units, % correct).
