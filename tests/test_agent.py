@@ -214,7 +214,8 @@ def test_resume_after_interrupt_gives_the_same_log(tmp_path):
     q = QLearner(p.n_states, 8)
     with pytest.raises(_Interrupt):
         run_trials(env, p, _Breaking(q, at=3), 5, checkpoint_dir=tmp_path, **args)
-    assert len(pd.read_csv(tmp_path / "log.csv")) == 2      # the checkpoint before trial 3
+    assert (tmp_path / "LATEST").read_text().strip() == "ckpt-2"  # the one before trial 3
+    assert len(pd.read_csv(tmp_path / "ckpt-2" / "log.csv")) == 2
     q2 = QLearner(p.n_states, 8)
     resumed = run_trials(env, p, LearningPolicy(q2), 5, checkpoint_dir=tmp_path, **args)
     pd.testing.assert_frame_equal(resumed, ref)
@@ -232,3 +233,127 @@ def test_resume_after_interrupt_gives_the_same_log(tmp_path):
 def test_random_policy_needs_no_perception(cylinder_env):
     log = run_trials(cylinder_env, None, RandomPolicy(8), 1, seed=3, progress=False)
     assert len(log) == 1 and math.isinf(log.temperature[0])
+
+
+# ---------------------------------------------------------------------------- checkpoints
+class _ToyEnv:
+    """A deterministic stand-in for the cell: 4 states, 3 actions; the goal action of a
+    state is ``(state + seed) % 3``; the trial ends on the goal action or after 6 steps."""
+
+    n_actions = 3
+    timeout = 6.0
+    action_frame = "base"
+
+    class scene:
+        @staticmethod
+        def as_dict():
+            return {"peg": "toy"}
+
+    def reset(self, seed=None, options=None):
+        rng = np.random.default_rng(seed)
+        self.state, self.shift, self.steps = int(rng.integers(4)), int(rng.integers(3)), 0
+        return {"s": self.state}, self._info(False)
+
+    def _info(self, success):
+        return {"success": success, "start_offset": np.zeros(2), "start_yaw_deg": 0.0,
+                "steps": self.steps, "time": float(self.steps), "false_alarms": 0}
+
+    def step(self, action):
+        self.steps += 1
+        success = action == (self.state + self.shift) % 3
+        self.state = (self.state + 1) % 4
+        return ({"s": self.state}, -1.0, success, (not success) and self.steps >= 6,
+                self._info(success))
+
+
+class _ToyPerception:
+    n_states = 4
+
+    def __call__(self, obs):
+        return obs["s"]
+
+
+class _Crash(Exception):
+    pass
+
+
+def _toy_run(folder, **kw):
+    q = QLearner(4, 3)
+    log = run_trials(_ToyEnv(), _ToyPerception(), LearningPolicy(q), 9, seed=5,
+                     checkpoint_every=2, checkpoint_dir=folder, progress=False, **kw)
+    return log, q
+
+
+def _crash_at(monkeypatch, k):
+    """Make the k-th file operation of a checkpoint save raise (a kill between writes)."""
+    import os
+    import shutil
+    from pathlib import Path
+
+    import replica.agent as agent_mod
+    count = [0]
+
+    def wrap(fn):
+        def inner(*args, **kwargs):
+            count[0] += 1
+            if count[0] == k:
+                raise _Crash(f"killed before file operation {k}")
+            return fn(*args, **kwargs)
+        return inner
+
+    monkeypatch.setattr(agent_mod.np, "savez", wrap(np.savez))
+    monkeypatch.setattr(pd.DataFrame, "to_csv", wrap(pd.DataFrame.to_csv))
+    monkeypatch.setattr(Path, "write_text", wrap(Path.write_text))
+    monkeypatch.setattr(os, "replace", wrap(os.replace))
+    monkeypatch.setattr(shutil, "rmtree", wrap(shutil.rmtree))
+    return count
+
+
+def test_a_kill_between_any_two_checkpoint_writes_resumes_to_the_same_result(tmp_path,
+                                                                             monkeypatch):
+    ref, ref_q = _toy_run(None)
+    with monkeypatch.context() as m:
+        n_ops = _crash_at(m, 0)  # count only
+        _toy_run(tmp_path / "count")
+    assert n_ops[0] >= 5 * 5  # 5 saves of at least 5 file operations each
+    for k in range(1, n_ops[0] + 1):
+        folder = tmp_path / f"k{k}"
+        with monkeypatch.context() as m:
+            _crash_at(m, k)
+            with pytest.raises(_Crash):
+                _toy_run(folder)
+        log, q = _toy_run(folder)
+        pd.testing.assert_frame_equal(log, ref)
+        assert np.array_equal(q.Q_, ref_q.Q_) and q.trials_ == ref_q.trials_ == 9
+
+
+def test_a_resume_with_other_settings_is_refused(tmp_path):
+    _toy_run(tmp_path)
+    q = QLearner(4, 3, t_max=50.0)
+    with pytest.raises(ValueError, match=r"policy_settings.learner.t_max: checkpoint 75.0, "
+                                         r"this run 50.0"):
+        run_trials(_ToyEnv(), _ToyPerception(), LearningPolicy(q), 9, seed=5,
+                   checkpoint_every=2, checkpoint_dir=tmp_path, progress=False)
+    with pytest.raises(ValueError, match="timeout_terminal: checkpoint False, this run True"):
+        _toy_run(tmp_path, timeout_terminal=True)
+
+
+def test_som_features_key_the_checkpoint():
+    a = SOMFeatures(_som())
+    b = SOMFeatures(_som(), scale=[2.0, 2.0, 2.0])
+    assert a.settings() == SOMFeatures(_som()).settings()
+    assert a.settings()["sha256"] != b.settings()["sha256"]
+
+
+@pytest.mark.parametrize(("damage", "message"), [
+    ("policy.npz", "checkpoint file .*policy.npz is damaged"),
+    ("log.csv", "checkpoint file .*log.csv is damaged"),
+    ("manifest.json", "checkpoint manifest .*manifest.json is damaged"),
+    ("LATEST", "names 'garbage', which is not a complete checkpoint"),
+])
+def test_damaged_checkpoint_files_name_the_file(tmp_path, damage, message):
+    _toy_run(tmp_path)
+    target = tmp_path / "LATEST" if damage == "LATEST" else tmp_path / "ckpt-9" / damage
+    target.write_text("garbage")
+    with pytest.raises(ValueError, match=message):
+        _toy_run(tmp_path)

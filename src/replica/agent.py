@@ -34,9 +34,11 @@ Chapter 5 prints Tmax = 75 but leaves the other schedule parameters open; they a
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
+import shutil
 from collections.abc import Callable
 from numbers import Integral, Real
 from pathlib import Path
@@ -121,6 +123,13 @@ class SOMFeatures:
         """Number of feature values (the map's units)."""
         return self._cb.shape[0]
 
+    def settings(self) -> dict:
+        """What the feature depends on: a hash of the codebook and the input scaling."""
+        digest = hashlib.sha256()
+        for a in (self._cb, self.center, self.scale):
+            digest.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+        return {"kind": "som", "n_units": self.n_features, "sha256": digest.hexdigest()}
+
     def transform(self, torques) -> np.ndarray:
         """Torques (n, 3) or (3,) in the map's scaled space."""
         return (np.asarray(torques, dtype=float) - self.center) / self.scale
@@ -184,6 +193,13 @@ class LocationRegions:
     def n_regions(self) -> int:
         return self.n_cells ** 2 * self.n_angle_segments
 
+    def settings(self) -> dict:
+        """The cut points, angle segments and frame (what the region depends on)."""
+        return {"kind": "regions", "thresholds": [float(v) for v in self._t],
+                "n_angle_segments": int(self.n_angle_segments),
+                "angle_range_deg": float(self.angle_range_deg),
+                "frame_yaw_deg": float(self.frame_yaw_deg)}
+
     def __call__(self, location) -> int:
         """The region of one location ``(dx m, dy m, dyaw degrees)``."""
         loc = np.asarray(location, dtype=float)
@@ -216,6 +232,10 @@ class Perception:
     @property
     def n_states(self) -> int:
         return self.features.n_features * self.regions.n_regions
+
+    def settings(self) -> dict:
+        """The settings of the features and the regions (see :func:`settings_of`)."""
+        return {"features": settings_of(self.features), "regions": settings_of(self.regions)}
 
     def index(self, unit, region):
         """State of a (unit, region) pair (arrays allowed)."""
@@ -319,6 +339,14 @@ class QLearner:
         self.alpha_min = alpha_min
         self.reset()
 
+    def settings(self) -> dict:
+        """The hyperparameters the learning depends on."""
+        return {"kind": "qlearner", "n_states": self.n_states, "n_actions": self.n_actions,
+                "alpha0": self.alpha0, "tau": self.tau, "gamma": self.gamma,
+                "t_max": self.t_max, "t_min": self.t_min, "beta": self.beta,
+                "reward": self.reward, "alpha_rule": self.alpha_rule,
+                "alpha_min": self.alpha_min}
+
     def reset(self) -> QLearner:
         """Zero the table, the counts and the trial counter."""
         self.Q_ = np.zeros((self.n_states, self.n_actions))
@@ -420,6 +448,9 @@ class LearningPolicy:
     def state_dict(self) -> dict:
         return self.learner.state_dict()
 
+    def settings(self) -> dict:
+        return {"learner": self.learner.settings(), "learn": self.learn}
+
     def load_state_dict(self, d) -> None:
         self.learner.load_state_dict(d)
 
@@ -436,6 +467,9 @@ class RandomPolicy:
 
     def act(self, state, obs, env, rng) -> int:
         return int(rng.integers(self.n_actions))
+
+    def settings(self) -> dict:
+        return {"n_actions": int(self.n_actions)}
 
     def observe(self, *args) -> None:
         pass
@@ -464,6 +498,10 @@ class FixedPolicy(RandomPolicy):
 
     def act(self, state, obs, env, rng) -> int:
         return int(self.rule(state, obs, env))
+
+    def settings(self) -> dict:
+        return {"rule": f"{getattr(self.rule, '__module__', '?')}."
+                        f"{getattr(self.rule, '__qualname__', type(self.rule).__name__)}"}
 
 
 def towards_hole(state, obs, env) -> int:
@@ -498,35 +536,113 @@ def trial_streams(seed, trial: int) -> tuple[int, np.random.Generator]:
         pol_ss)
 
 
+def settings_of(obj) -> dict | str:
+    """What a perception or policy's results depend on, for a checkpoint's key: its
+    ``settings()`` when it has one, else its type's name."""
+    fn = getattr(obj, "settings", None)
+    return fn() if callable(fn) else type(obj).__qualname__
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+CHECKPOINT_FILES = ("policy.npz", "log.csv", "meta.json")
+
+
 def _save_checkpoint(folder: Path, policy, rows, meta) -> None:
+    """Write a checkpoint atomically: its files go into a new folder ``ckpt-<n>``, their
+    hashes last (``manifest.json``), then the one-line pointer ``LATEST`` is replaced in one
+    rename. A crash at any point leaves ``LATEST`` naming a complete checkpoint, the old one
+    or the new."""
     folder.mkdir(parents=True, exist_ok=True)
+    name = f"ckpt-{len(rows)}"
+    new = folder / name
+    if new.exists():
+        shutil.rmtree(new)
+    new.mkdir()
     sd = policy.state_dict()
-    tmp = folder / "policy.tmp.npz"
-    np.savez(tmp, **{k: np.asarray(v) for k, v in sd.items()})
-    pd.DataFrame(rows, columns=list(LOG_COLUMNS)).to_csv(folder / "log.tmp.csv", index=False)
-    (folder / "meta.tmp.json").write_text(json.dumps({**meta, "n_done": len(rows)}, indent=1))
-    os.replace(tmp, folder / "policy.npz")
-    os.replace(folder / "log.tmp.csv", folder / "log.csv")
-    os.replace(folder / "meta.tmp.json", folder / "meta.json")
+    np.savez(new / "policy.npz", **{k: np.asarray(v) for k, v in sd.items()})
+    pd.DataFrame(rows, columns=list(LOG_COLUMNS)).to_csv(new / "log.csv", index=False)
+    (new / "meta.json").write_text(json.dumps({**meta, "n_done": len(rows)}, indent=1))
+    (new / "manifest.json").write_text(json.dumps(
+        {f: _sha256(new / f) for f in CHECKPOINT_FILES}, indent=1))
+    pointer = folder / "LATEST.tmp"
+    pointer.write_text(name + "\n")
+    os.replace(pointer, folder / "LATEST")
+    for old in folder.glob("ckpt-*"):
+        if old.name != name:
+            shutil.rmtree(old, ignore_errors=True)
+
+
+def _checkpoint_files(folder: Path) -> Path | None:
+    """The folder holding the latest complete checkpoint (None: there is none)."""
+    latest = folder / "LATEST"
+    if not latest.is_file():
+        if (folder / "meta.json").is_file():  # the single-folder layout of earlier versions
+            return folder
+        return None
+    name = latest.read_text().strip()
+    cur = folder / name
+    manifest = cur / "manifest.json"
+    if not (name.startswith("ckpt-") and manifest.is_file()):
+        raise ValueError(f"the checkpoint pointer {latest} names {name!r}, which is not a "
+                         f"complete checkpoint (no {manifest}); delete {folder} to start over")
+    try:
+        hashes = json.loads(manifest.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"the checkpoint manifest {manifest} is damaged: {exc}") from None
+    for f in CHECKPOINT_FILES:
+        path = cur / f
+        if not path.is_file():
+            raise ValueError(f"the checkpoint file {path} is missing; delete {folder} to "
+                             "start over")
+        if _sha256(path) != hashes.get(f):
+            raise ValueError(f"the checkpoint file {path} is damaged (its sha256 differs from "
+                             f"{manifest}); delete {folder} to start over")
+    return cur
+
+
+def _meta_difference(old: dict, new: dict, prefix: str = "") -> list[str]:
+    out = []
+    for k in sorted(set(old) | set(new)):
+        a, b = old.get(k, "<missing>"), new.get(k, "<missing>")
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += _meta_difference(a, b, f"{prefix}{k}.")
+        elif a != b:
+            out.append(f"{prefix}{k}: checkpoint {a!r}, this run {b!r}")
+    return out
 
 
 def _load_checkpoint(folder: Path, policy, meta):
-    f = folder / "meta.json"
-    if not f.is_file():
+    cur = _checkpoint_files(folder)
+    if cur is None:
         return []
-    old = json.loads(f.read_text())
-    n_done = old.pop("n_done")
-    if old != json.loads(json.dumps(meta)):
-        raise ValueError(f"the checkpoint in {folder} belongs to another run: {old} != {meta}")
-    with np.load(folder / "policy.npz") as z:
-        sd = {k: z[k] for k in z.files}
+    f = cur / "meta.json"
+    try:
+        old = json.loads(f.read_text())
+        n_done = old.pop("n_done")
+    except (json.JSONDecodeError, KeyError, AttributeError) as exc:
+        raise ValueError(f"the checkpoint file {f} is damaged: {exc!r}") from None
+    diff = _meta_difference(old, json.loads(json.dumps(meta)))
+    if diff:
+        raise ValueError(f"the checkpoint in {folder} belongs to another run; it differs in "
+                         + "; ".join(diff))
+    try:
+        with np.load(cur / "policy.npz") as z:
+            sd = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError) as exc:
+        raise ValueError(f"the checkpoint file {cur / 'policy.npz'} is damaged: {exc}") from None
     if sd:
         sd["trials"] = int(sd["trials"])
         policy.load_state_dict(sd)
-    log = pd.read_csv(folder / "log.csv")
-    if len(log) != n_done:
-        raise ValueError(f"the checkpoint in {folder} is inconsistent ({len(log)} log rows, "
-                         f"{n_done} trials)")
+    try:
+        log = pd.read_csv(cur / "log.csv")
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"the checkpoint file {cur / 'log.csv'} is damaged: {exc}") from None
+    if len(log) != n_done or list(log.columns) != list(LOG_COLUMNS):
+        raise ValueError(f"the checkpoint in {cur} is inconsistent ({len(log)} log rows, "
+                         f"{n_done} trials; columns {list(log.columns)})")
     return [tuple(r) for r in log.itertuples(index=False)]
 
 
@@ -579,7 +695,9 @@ def run_trials(env, perception, policy, n_trials: int, *, seed=0, first_trial: i
             "n_actions": int(env.n_actions), "timeout": env.timeout,
             "scene": {k: (list(v) if isinstance(v, tuple) else v)
                       for k, v in env.scene.as_dict().items()},
-            "action_frame": env.action_frame, "timeout_terminal": bool(timeout_terminal)}
+            "action_frame": env.action_frame, "timeout_terminal": bool(timeout_terminal),
+            "policy_settings": settings_of(policy),
+            "perception": None if perception is None else settings_of(perception)}
     folder = Path(checkpoint_dir) if checkpoint_dir is not None else None
     rows = _load_checkpoint(folder, policy, meta) if folder is not None else []
     bar = None
