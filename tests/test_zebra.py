@@ -350,7 +350,8 @@ def test_bad_scenes_raise_clear_errors():
         Cell(Scene()).reset(offset=(0.02, 0.0))
 
 
-def test_unstable_simulation_raises_instead_of_returning_nan():
+def test_unstable_simulation_raises_instead_of_returning_nan(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning log (MUJOCO_LOG.TXT) here
     cell = Cell(Scene())
     cell.model.opt.timestep = 0.05          # far beyond what the contacts allow
     cell.model.actuator_gainprm[:, 0] *= 50
@@ -439,3 +440,16 @@ def test_rest_skip_reads_what_the_full_physics_reads():
         out.append(cell.sense().wrench)
     np.testing.assert_allclose(out[0][:3], out[1][:3], atol=0.02 * KGF)
     np.testing.assert_allclose(out[0][3:], out[1][3:], atol=0.004)
+
+
+@pytest.mark.parametrize("bad", [np.zeros(3), np.zeros((2, 6)), [0, 0, 0, 0, 0, np.nan]])
+def test_sensor_chain_refuses_anything_but_six_finite_values(bad):
+    from replica.zebra import ForceSensor, SignalProcessor
+
+    proc = SignalProcessor()
+    with pytest.raises(ValueError, match="sample must be 6 numbers|sample must be finite"):
+        proc.update(bad)
+    with pytest.raises(ValueError, match="value must be 6 numbers|value must be finite"):
+        proc.reset(bad)
+    with pytest.raises(ValueError, match="wrench must be 6 numbers|wrench must be finite"):
+        ForceSensor().read(bad)

@@ -24,13 +24,29 @@ def as_finite_2d(X, name: str = "X") -> np.ndarray:
     return arr
 
 
-def check_random_state(random_state) -> np.random.Generator:
-    """A ``numpy.random.Generator`` from an int seed, a Generator, or ``None`` (fresh entropy)."""
+def check_random_state(random_state, name: str = "random_state") -> np.random.Generator:
+    """A ``numpy.random.Generator`` from a non-negative int seed, a Generator, or ``None``
+    (fresh entropy); a float, a bool or a negative int is refused, naming ``name``."""
     if isinstance(random_state, np.random.Generator):
         return random_state
-    if random_state is None or (isinstance(random_state, Integral)
-                                and not isinstance(random_state, bool)):
-        return np.random.default_rng(random_state)
-    raise TypeError(
-        f"random_state must be an int, a numpy.random.Generator or None, got "
-        f"{type(random_state).__name__}")
+    if random_state is None:
+        return np.random.default_rng()
+    return np.random.default_rng(check_seed(random_state, name))
+
+
+def check_seed(seed, name: str = "seed") -> int:
+    """``seed`` as a non-negative int, else a ``TypeError``/``ValueError`` naming ``name``."""
+    if isinstance(seed, bool) or not isinstance(seed, Integral):
+        raise TypeError(f"{name} must be a non-negative int or a numpy.random.Generator, got "
+                        f"{type(seed).__name__} {seed!r}")
+    if seed < 0:
+        raise ValueError(f"{name} must be a non-negative int, got {seed}")
+    return int(seed)
+
+
+def check_seed_key(seed, name: str = "seed") -> list[int]:
+    """A seed given as a non-negative int or a sequence of them, as a list of ints."""
+    items = list(seed) if isinstance(seed, list | tuple | np.ndarray) else [seed]
+    if not items:
+        raise ValueError(f"{name} must be a non-negative int or a non-empty sequence of them")
+    return [check_seed(s, name) for s in items]

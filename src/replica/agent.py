@@ -46,6 +46,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ._validation import check_seed_key
 from .qlearning import QParams, boltzmann_probabilities, learning_rate, temperatures
 from .som import SOM
 
@@ -137,8 +138,8 @@ class SOMFeatures:
     def __call__(self, torque) -> int:
         """The winner unit of one torque vector (3,)."""
         t = np.asarray(torque, dtype=float)
-        if t.shape != (3,):
-            raise ValueError(f"torque must be 3 numbers (Mx, My, Mz), got shape {t.shape}")
+        if t.shape != (3,) or not np.isfinite(t).all():
+            raise ValueError(f"torque must be 3 finite numbers (Mx, My, Mz), got {t.tolist()}")
         d = self._cb - (t - self.center) / self.scale
         return int(np.argmin(np.einsum("ij,ij->i", d, d)))
 
@@ -203,6 +204,9 @@ class LocationRegions:
     def __call__(self, location) -> int:
         """The region of one location ``(dx m, dy m, dyaw degrees)``."""
         loc = np.asarray(location, dtype=float)
+        if loc.shape != (3,) or not np.isfinite(loc).all():
+            raise ValueError(f"location must be 3 finite numbers (dx m, dy m, dyaw degrees), "
+                             f"got {loc.tolist()}")
         xy = self._rot @ loc[:2]
         ix = int(np.searchsorted(self._t, xy[0], side="right"))
         iy = int(np.searchsorted(self._t, xy[1], side="right"))
@@ -372,8 +376,14 @@ class QLearner:
         """Temperatures of trials 0..n-1 (Eq. 3.18)."""
         return temperatures(self.t_max, self.t_min, self.beta, n)
 
+    @staticmethod
+    def _check_index(name, value, n):
+        if isinstance(value, bool) or not isinstance(value, Integral) or not 0 <= value < n:
+            raise ValueError(f"{name} must be an int in [0, {n}), got {value!r}")
+
     def probabilities(self, state: int, temperature: float | None = None) -> np.ndarray:
         """Eq. 3.17: Boltzmann probabilities of the actions in ``state``."""
+        self._check_index("state", state, self.n_states)
         t = self.temperature() if temperature is None else temperature
         return boltzmann_probabilities(self.Q_[state], t)
 
@@ -388,6 +398,12 @@ class QLearner:
     def update(self, state: int, action: int, reward: float, next_state: int | None,
                terminal: bool) -> float:
         """Eq. 3.13 with the rate of ``alpha_rule``; returns the new Q(state, action)."""
+        self._check_index("state", state, self.n_states)
+        self._check_index("action", action, self.n_actions)
+        if not (isinstance(reward, Real) and math.isfinite(reward)):
+            raise ValueError(f"reward must be a finite number, got {reward!r}")
+        if not terminal and next_state is not None:
+            self._check_index("next_state", next_state, self.n_states)
         alpha = self.learning_rate(state, action)
         self.N_[state, action] += 1
         target = reward
@@ -689,7 +705,7 @@ def run_trials(env, perception, policy, n_trials: int, *, seed=0, first_trial: i
         raise TypeError(f"perception must be callable obs -> state or None, got "
                         f"{type(perception).__name__}")
     n_states = 0 if perception is None else int(perception.n_states)
-    seed_key = [int(s) for s in np.atleast_1d(seed)]
+    seed_key = check_seed_key(seed)
     meta = {"seed": seed_key, "first_trial": int(first_trial), "n_trials": int(n_trials),
             "policy": getattr(policy, "kind", type(policy).__name__), "n_states": n_states,
             "n_actions": int(env.n_actions), "timeout": env.timeout,

@@ -27,6 +27,7 @@ The trial loop is compiled (numba); random numbers are drawn up front from a see
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,8 +71,11 @@ class QParams:
 def learning_rate(alpha0: float, tau: float, n) -> np.ndarray:
     """Eq. 3.16: the learning rate at the ``n``-th update of a pair, ``alpha0 tau / (tau + n)``."""
     n = np.asarray(n, dtype=float)
-    if np.any(n < 0):
-        raise ValueError("n must be >= 0")
+    if not np.all(np.isfinite(n)) or np.any(n < 0):
+        raise ValueError(f"n must be finite update counts >= 0, got {n.tolist()!r}")
+    for name, v in (("alpha0", alpha0), ("tau", tau)):
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be a positive finite number, got {v!r}")
     return alpha0 * tau / (tau + n)
 
 
@@ -83,9 +87,13 @@ def temperatures(t_max: float, t_min: float, beta: float, n: int) -> np.ndarray:
 
 def boltzmann_probabilities(q, temperature: float) -> np.ndarray:
     """Eq. 3.17: action probabilities ``exp(Q / T) / sum exp(Q / T)`` (last axis)."""
-    if not temperature > 0:
-        raise ValueError(f"temperature must be > 0, got {temperature!r}")
+    if not (temperature > 0 and math.isfinite(temperature)):
+        raise ValueError(f"temperature must be a positive finite number, got {temperature!r}")
     q = np.asarray(q, dtype=float)
+    if q.ndim == 0 or q.shape[-1] == 0:
+        raise ValueError(f"q must hold at least one action value, got shape {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise ValueError("q contains NaN or infinite action values")
     z = (q - q.max(axis=-1, keepdims=True)) / temperature
     e = np.exp(z)
     return e / e.sum(axis=-1, keepdims=True)
@@ -273,6 +281,10 @@ def greedy_steps(mapping: SensorMapping, Q, table=None, initial: int = 0, *, win
     Q = np.ascontiguousarray(Q, dtype=float)
     if Q.shape != (n_states, N_ACTIONS):
         raise ValueError(f"Q must have shape {(n_states, N_ACTIONS)}, got {Q.shape}")
+    if not np.all(np.isfinite(Q)):
+        raise ValueError("Q contains NaN or infinite values")
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+        raise ValueError(f"max_steps must be a positive int, got {max_steps!r}")
     out = np.zeros(mapping.grid.shape, dtype=np.int64)
     _greedy(mapping.grid, table, initial, window_mod, base, mapping.n_symbols, Q, max_steps,
             out)
@@ -282,7 +294,11 @@ def greedy_steps(mapping: SensorMapping, Q, table=None, initial: int = 0, *, win
 def moving_average(x, window: int = 25) -> np.ndarray:
     """Moving average over ``window`` consecutive values (the thesis smooths with 25);
     the first values average what is there so far."""
+    if isinstance(window, bool) or not isinstance(window, int | np.integer) or window < 1:
+        raise ValueError(f"window must be a positive int, got {window!r}")
     x = np.asarray(x, dtype=float)
+    if x.ndim != 1:
+        raise ValueError(f"x must be 1-D, got shape {x.shape}")
     c = np.cumsum(np.insert(x, 0, 0.0))
     out = np.empty_like(x)
     k = np.arange(1, len(x) + 1)

@@ -97,9 +97,22 @@ class ForceSensor:
 
     def read(self, wrench: np.ndarray) -> np.ndarray:
         """One 140 Hz sample of the six channels for the true wrench (6,)."""
+        w = _six(wrench, "wrench")
         out = np.empty(6)
-        _convert(np.asarray(wrench, dtype=float), self.noise(), self.lsb, self.levels, out)
+        _convert(w, self.noise(), self.lsb, self.levels, out)
         return out
+
+
+def _six(x, name: str) -> np.ndarray:
+    """``x`` as six finite floats (Fx, Fy, Fz, Mx, My, Mz), else a ValueError naming it: the
+    compiled loops below read exactly six values and must never see fewer."""
+    a = np.asarray(x, dtype=float)
+    if a.shape != (6,):
+        raise ValueError(f"{name} must be 6 numbers (Fx, Fy, Fz, Mx, My, Mz), got shape "
+                         f"{a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+    return a
 
 
 @numba.njit(cache=True)
@@ -150,7 +163,7 @@ class SignalProcessor:
         self.z[:] = 0.0
         self.filtered = np.zeros(6)
         if value is not None:
-            value = np.asarray(value, dtype=float)
+            value = _six(value, "value")
             zi = signal.lfilter_zi(self.b, self.a)
             self.z[:] = zi[:, None] * value[None, :]
             self.filtered = value.copy()
@@ -158,7 +171,7 @@ class SignalProcessor:
     def update(self, x: np.ndarray) -> np.ndarray:
         """Filter one six-channel sample; returns the compensated filtered value."""
         y = np.empty(6)
-        _filter_step(self.b, self.a, self.z, np.asarray(x, dtype=float), y)
+        _filter_step(self.b, self.a, self.z, _six(x, "sample"), y)
         self.filtered = y
         return y - self.offset
 

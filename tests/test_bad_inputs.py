@@ -1,0 +1,106 @@
+"""Bad input gives a clear error at the public entry points: the exception type and a phrase
+of its message that names the argument."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from replica import qlearning
+from replica._validation import check_random_state, check_seed_key
+from replica.agent import LocationRegions, QLearner, SOMFeatures
+from replica.som import SOM
+
+NAN = float("nan")
+INF = float("inf")
+
+
+def _som():
+    return SOM(6, 4).set_codebook(np.random.default_rng(0).normal(size=(24, 3)))
+
+
+CASES = [
+    # seeds
+    ("seed -1", lambda: check_random_state(-1), ValueError, "non-negative int, got -1"),
+    ("seed float", lambda: check_random_state(1.7), TypeError, "got float 1.7"),
+    ("seed bool", lambda: check_random_state(True), TypeError, "got bool True"),
+    ("seed str", lambda: check_random_state("7"), TypeError, "got str '7'"),
+    ("seed key empty", lambda: check_seed_key([]), ValueError, "non-empty sequence"),
+    ("seed key float", lambda: check_seed_key([1, 2.5]), TypeError, "got float 2.5"),
+    ("seed key negative", lambda: check_seed_key((3, -2)), ValueError, "got -2"),
+    ("SOM seed -1", lambda: SOM(2, 2, random_state=-1).fit(np.ones((3, 2))), ValueError,
+     "random_state must be a non-negative int"),
+    ("SOM seed float", lambda: SOM(2, 2, random_state=0.5).fit(np.ones((3, 2))), TypeError,
+     "random_state must be"),
+    # Q-learning functions
+    ("boltzmann NaN q", lambda: qlearning.boltzmann_probabilities([0.0, NAN], 1.0), ValueError,
+     "NaN or infinite action values"),
+    ("boltzmann inf q", lambda: qlearning.boltzmann_probabilities([0.0, -INF], 1.0),
+     ValueError, "NaN or infinite"),
+    ("boltzmann empty", lambda: qlearning.boltzmann_probabilities([], 1.0), ValueError,
+     "at least one action value"),
+    ("boltzmann T 0", lambda: qlearning.boltzmann_probabilities([0.0], 0.0), ValueError,
+     "temperature must be a positive finite number"),
+    ("boltzmann T NaN", lambda: qlearning.boltzmann_probabilities([0.0], NAN), ValueError,
+     "temperature must be a positive finite number"),
+    ("boltzmann T inf", lambda: qlearning.boltzmann_probabilities([0.0], INF), ValueError,
+     "temperature must be a positive finite number"),
+    ("learning rate NaN n", lambda: qlearning.learning_rate(0.5, 300, [NAN]), ValueError,
+     "n must be finite update counts"),
+    ("learning rate negative n", lambda: qlearning.learning_rate(0.5, 300, -1), ValueError,
+     "n must be finite update counts"),
+    ("learning rate NaN alpha0", lambda: qlearning.learning_rate(NAN, 300, 1), ValueError,
+     "alpha0 must be a positive finite number"),
+    ("learning rate tau 0", lambda: qlearning.learning_rate(0.5, 0, 1), ValueError,
+     "tau must be a positive finite number"),
+    ("moving average window 0", lambda: qlearning.moving_average([1.0, 2.0], 0), ValueError,
+     "window must be a positive int"),
+    ("moving average window float", lambda: qlearning.moving_average([1.0], 2.5), ValueError,
+     "window must be a positive int"),
+    ("moving average 2-D", lambda: qlearning.moving_average(np.ones((2, 2)), 2), ValueError,
+     "x must be 1-D"),
+    # the chapter 5 learner
+    ("update NaN reward", lambda: QLearner(4, 3).update(0, 0, NAN, 1, False), ValueError,
+     "reward must be a finite number"),
+    ("update state -1", lambda: QLearner(4, 3).update(-1, 0, -1.0, 1, False), ValueError,
+     r"state must be an int in \[0, 4\), got -1"),
+    ("update state too large", lambda: QLearner(4, 3).update(4, 0, -1.0, 1, False),
+     ValueError, r"state must be an int in \[0, 4\)"),
+    ("update action 3", lambda: QLearner(4, 3).update(0, 3, -1.0, 1, False), ValueError,
+     r"action must be an int in \[0, 3\)"),
+    ("update next_state 9", lambda: QLearner(4, 3).update(0, 0, -1.0, 9, False), ValueError,
+     r"next_state must be an int in \[0, 4\)"),
+    ("update float state", lambda: QLearner(4, 3).update(1.0, 0, -1.0, 1, False), ValueError,
+     "state must be an int"),
+    ("update no next_state", lambda: QLearner(4, 3).update(0, 0, -1.0, None, False),
+     ValueError, "needs its next_state"),
+    ("choose state -1", lambda: QLearner(4, 3).choose(-1, np.random.default_rng(0)),
+     ValueError, r"state must be an int in \[0, 4\)"),
+    ("alpha rule", lambda: QLearner(4, 3, alpha_rule="visit"), ValueError,
+     "alpha_rule must be 'pair'"),
+    ("som features wrong dim", lambda: SOMFeatures(SOM(2, 2).set_codebook(np.ones((4, 2)))),
+     ValueError, "codebook has shape"),
+    ("som features NaN scale", lambda: SOMFeatures(_som(), scale=[1.0, NAN, 1.0]), ValueError,
+     "scale must be 3 positive finite numbers"),
+    ("som features torque shape", lambda: SOMFeatures(_som())(np.zeros(2)), ValueError,
+     "torque must be 3 finite numbers"),
+    ("som features NaN torque", lambda: SOMFeatures(_som())([0.0, NAN, 0.0]), ValueError,
+     "torque must be 3 finite numbers"),
+    ("regions NaN location", lambda: LocationRegions()([0.0, NAN, 0.0]), ValueError,
+     "location must be 3 finite numbers"),
+    ("regions short location", lambda: LocationRegions()([0.0, 0.0]), ValueError,
+     "location must be 3 finite numbers"),
+    ("regions unsorted", lambda: LocationRegions(thresholds=(0.002, -0.002)), ValueError,
+     "thresholds must be increasing"),
+    ("regions NaN threshold", lambda: LocationRegions(thresholds=(NAN, 0.002)), ValueError,
+     "thresholds must be increasing finite numbers"),
+    ("regions NaN frame", lambda: LocationRegions(frame_yaw_deg=NAN), ValueError,
+     "frame_yaw_deg must be a finite number"),
+]
+
+
+@pytest.mark.parametrize(("call", "exc", "phrase"), [c[1:] for c in CASES],
+                         ids=[c[0] for c in CASES])
+def test_bad_input_gives_a_clear_error(call, exc, phrase):
+    with pytest.raises(exc, match=phrase):
+        call()
