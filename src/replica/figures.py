@@ -73,7 +73,11 @@ class BookRun:
         if not m:
             raise ValueError(f"notebook name must start with chNN, got {self.notebook!r}")
         self.chapter = int(m.group(1))
-        self.out = Path(self.out) if self.out is not None else figures_root(self.mode)
+        if self.out is None:
+            # a run started by replica.reproduce writes into its staging folder first
+            staged = os.environ.get("REPLICA_STAGING_DIR")
+            self.out = Path(staged) if staged else figures_root(self.mode)
+        self.out = Path(self.out)
 
     @property
     def chapter_dir(self) -> Path:

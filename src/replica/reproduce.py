@@ -20,6 +20,7 @@ import argparse
 import json
 import os
 import platform
+import shutil
 import sys
 import time
 from datetime import UTC, datetime
@@ -28,7 +29,7 @@ from pathlib import Path
 from .claims import build_ledger, summary_markdown, update_readme_summary, write_reproduction
 from .figures import MODES, figures_root, project_root
 
-__all__ = ["chapters", "run_notebook", "log_run", "machine", "main"]
+__all__ = ["chapters", "run_notebook", "staging_dir", "promote", "log_run", "machine", "main"]
 
 
 def chapters(root: Path | None = None) -> dict[str, Path]:
@@ -58,19 +59,67 @@ def run_notebook(source: Path, mode: str, seed: int = 0, root: Path | None = Non
     src_ipynb = out_dir / f"{source.stem}.input.ipynb"
     jupytext.write(nb, src_ipynb)
     out = out_dir / f"{source.stem}.ipynb"
-    env_root = os.environ.get("REPLICA_PROJECT_ROOT")
+    stage = staging_dir(mode, source.stem, root)
+    shutil.rmtree(stage, ignore_errors=True)
+    stage.mkdir(parents=True)
+    staged_nb = stage / out.name
+    saved = {k: os.environ.get(k) for k in ("REPLICA_PROJECT_ROOT", "REPLICA_STAGING_DIR")}
     os.environ["REPLICA_PROJECT_ROOT"] = str(root)
+    os.environ["REPLICA_STAGING_DIR"] = str(stage / "figures")
     try:
-        papermill.execute_notebook(str(src_ipynb), str(out), parameters={"mode": mode,
+        papermill.execute_notebook(str(src_ipynb), str(staged_nb), parameters={"mode": mode,
                                    "seed": seed}, cwd=str(root), kernel_name="python3",
                                    progress_bar=False)
+    except BaseException as exc:
+        raise RuntimeError(f"{source.name} failed in mode {mode}; the previous results and "
+                           f"executed notebook are untouched, this run's partial output is in "
+                           f"{stage}") from exc
     finally:
-        if env_root is None:
-            os.environ.pop("REPLICA_PROJECT_ROOT", None)
-        else:
-            os.environ["REPLICA_PROJECT_ROOT"] = env_root
-    src_ipynb.unlink()
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+        src_ipynb.unlink(missing_ok=True)
+    promote(stage / "figures", figures_root(mode, root), source.stem)
+    os.replace(staged_nb, out)
+    shutil.rmtree(stage, ignore_errors=True)
     return out
+
+
+def staging_dir(mode: str, notebook: str, root: Path | None = None) -> Path:
+    """Where a run of ``notebook`` in ``mode`` writes until it has succeeded."""
+    root = root or project_root()
+    return root / "build" / "staging" / mode / notebook
+
+
+def promote(staged: Path, froot: Path, notebook: str) -> None:
+    """Replace ``notebook``'s results under ``froot`` by those of a successful staged run:
+    its chapter folder, its claim records and its ``MANIFEST.json`` entries (other notebooks'
+    entries stay)."""
+    staged, froot = Path(staged), Path(froot)
+    froot.mkdir(parents=True, exist_ok=True)
+    manifest = froot / "MANIFEST.json"
+    entries = json.loads(manifest.read_text()) if manifest.exists() else {}
+    new = json.loads((staged / "MANIFEST.json").read_text()) \
+        if (staged / "MANIFEST.json").exists() else {}
+    for chapter in sorted(p for p in staged.glob("ch[0-9]*") if p.is_dir()):
+        target = froot / chapter.name
+        old = froot / f".{chapter.name}.old"
+        shutil.rmtree(old, ignore_errors=True)
+        if target.exists():
+            os.replace(target, old)
+        shutil.move(str(chapter), str(target))
+        shutil.rmtree(old, ignore_errors=True)
+    records = staged / "claims" / f"{notebook}.json"
+    if records.exists():
+        (froot / "claims").mkdir(exist_ok=True)
+        os.replace(records, froot / "claims" / records.name)
+    kept = {k: v for k, v in entries.items() if v.get("notebook") != notebook}
+    kept.update(new)
+    tmp = froot / "MANIFEST.json.tmp"
+    tmp.write_text(json.dumps(dict(sorted(kept.items())), indent=1) + "\n")
+    os.replace(tmp, manifest)
 
 
 def machine() -> dict:
@@ -119,11 +168,37 @@ def finish_ledger(mode: str, root: Path | None = None):
     return ledger
 
 
+def _seed_arg(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"the seed must be a non-negative int, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"the seed must be a non-negative int, got {value}")
+    return value
+
+
+def _check_data(parser, root: Path) -> None:
+    """The benchmark files chapter 3 reads, found (or fetched) before any notebook starts."""
+    from . import datasets
+
+    here = os.getcwd()
+    os.chdir(root)  # the notebooks look for ../shared/data from the project folder
+    try:
+        for name in datasets.DATA_FILES:
+            datasets.fetch_file(name)
+    except (FileNotFoundError, ValueError, OSError) as exc:
+        parser.error(f"chapter 3 needs the sonar and vowel data: {exc}")
+    finally:
+        os.chdir(here)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m replica.reproduce", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("args", nargs="*", help="[smoke|quick|full] [chNN ...]")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=_seed_arg, default=0)
     parser.add_argument("--ledger-only", action="store_true",
                         help="rebuild the ledger and report from the recorded values")
     parser.add_argument("--allow-dirty", action="store_true",
@@ -135,6 +210,9 @@ def main(argv: list[str] | None = None) -> int:
     if words and words[0] in MODES:
         mode = words.pop(0)
     root = project_root()
+    if not (root / "pyproject.toml").is_file() or not (root / "book").is_dir():
+        parser.error(f"{root} is not the replica project (no pyproject.toml and book/); "
+                     "check REPLICA_PROJECT_ROOT or run from the project folder")
     known = chapters(root)
     chosen = words or list(known)
     bad = [c for c in chosen if c not in known]
@@ -152,6 +230,8 @@ def main(argv: list[str] | None = None) -> int:
             parser.error("the full run's results are committed, so they must come from one "
                          "clean commit: src/ or book/ has uncommitted changes (commit them, or "
                          "pass --allow-dirty, which the manifest records as +dirty)")
+    if "ch03" in chosen:
+        _check_data(parser, root)
     for ch in chosen:
         t0 = time.perf_counter()
         print(f"[reproduce] {ch} ({known[ch].name}) mode={mode} seed={ns.seed}", flush=True)
