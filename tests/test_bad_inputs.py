@@ -10,6 +10,7 @@ from replica import qlearning
 from replica._validation import check_random_state, check_seed_key
 from replica.agent import LocationRegions, QLearner, SOMFeatures
 from replica.som import SOM
+from replica.sompak import read_cod, read_dat, write_dat
 
 NAN = float("nan")
 INF = float("inf")
@@ -97,6 +98,58 @@ CASES = [
     ("regions NaN frame", lambda: LocationRegions(frame_yaw_deg=NAN), ValueError,
      "frame_yaw_deg must be a finite number"),
 ]
+
+
+def _file(text):
+    import tempfile
+    from pathlib import Path
+
+    f = Path(tempfile.mkdtemp()) / "bad.txt"
+    f.write_text(text)
+    return f
+
+
+CASES += [
+    ("dat dimension 0", lambda: read_dat(_file("0\n1 2\n")), ValueError,
+     r"line 1: the dimension must be >= 1, got 0"),
+    ("dat dimension -2", lambda: read_dat(_file("-2\n1 2\n")), ValueError,
+     "the dimension must be >= 1, got -2"),
+    ("dat dimension text", lambda: read_dat(_file("two\n1 2\n")), ValueError,
+     "bad.txt: line 1: the dimension must be an integer, got 'two'"),
+    ("dat short line after a comment", lambda: read_dat(_file("2\n# c\n1 2\n3\n")),
+     ValueError, "line 4 has 1 fields, expected 2"),
+    ("dat nan", lambda: read_dat(_file("2\n1 nan\n")), ValueError,
+     "line 2 has a NaN or infinite component"),
+    ("dat inf", lambda: read_dat(_file("2\ninf 1\n")), ValueError, "NaN or infinite"),
+    ("dat no vectors", lambda: read_dat(_file("2\n")), ValueError, "no data vectors"),
+    ("dat binary", lambda: read_dat(_file_bytes(b"\xff\xfe\x00")), ValueError,
+     "not a text file"),
+    ("cod xdim float", lambda: read_cod(_file("2 hexa 2.5 2 bubble\n1 2\n")), ValueError,
+     "xdim must be an integer, got '2.5'"),
+    ("cod ydim 0", lambda: read_cod(_file("2 hexa 2 0 bubble\n")), ValueError,
+     "ydim must be >= 1, got 0"),
+    ("cod topology", lambda: read_cod(_file("2 hex 1 1 bubble\n1 2\n")), ValueError,
+     "unknown topology/neighbourhood 'hex'/'bubble'"),
+    ("cod too few units", lambda: read_cod(_file("2 rect 2 2 bubble\n1 2\n3 4\n")),
+     ValueError, "a 2x2 map needs 4 codebook lines, the file has 2"),
+    ("cod short header", lambda: read_cod(_file("2 rect 2\n")), ValueError,
+     "header must be 'dim topology xdim ydim neighbourhood'"),
+    ("write nan", lambda: write_dat(_file(""), [[1.0, NAN]]), ValueError,
+     "NaN or infinite values, which SOM_PAK cannot read"),
+    ("write newline label", lambda: write_dat(_file(""), [[1.0]], labels=["a\nb"]),
+     ValueError, "labels\\[0\\] must be a non-empty string on one line"),
+    ("write empty label", lambda: write_dat(_file(""), [[1.0]], labels=[" "]), ValueError,
+     "must be a non-empty string"),
+    ("write label count", lambda: write_dat(_file(""), [[1.0]], labels=["a", "b"]),
+     ValueError, "labels must have 1 entries, got 2"),
+    ("write 1-D", lambda: write_dat(_file(""), [1.0, 2.0]), ValueError, "X must be 2-D"),
+]
+
+
+def _file_bytes(data):
+    f = _file("")
+    f.write_bytes(data)
+    return f
 
 
 @pytest.mark.parametrize(("call", "exc", "phrase"), [c[1:] for c in CASES],

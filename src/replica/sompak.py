@@ -22,22 +22,39 @@ __all__ = ["read_dat", "write_dat", "read_cod", "write_cod", "vcal_labels", "vca
 
 
 def _rows(path):
-    with open(path) as fh:
-        lines = [ln.strip() for ln in fh]
-    return [ln for ln in lines if ln and not ln.startswith("#")]
+    """The non-blank, non-comment lines of ``path`` with their 1-based line numbers."""
+    try:
+        with open(path) as fh:
+            lines = [(n, ln.strip()) for n, ln in enumerate(fh, start=1)]
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a text file ({exc})") from None
+    return [(n, ln) for n, ln in lines if ln and not ln.startswith("#")]
+
+
+def _header_int(path, line_no, text, value, name, minimum=1):
+    try:
+        v = int(value)
+    except ValueError:
+        raise ValueError(f"{path}: line {line_no}: {name} must be an integer, got {value!r} "
+                         f"in {text!r}") from None
+    if v < minimum:
+        raise ValueError(f"{path}: line {line_no}: {name} must be >= {minimum}, got {v}")
+    return v
 
 
 def _parse_vectors(lines, dim, path):
     X = np.empty((len(lines), dim))
     labels = []
-    for i, ln in enumerate(lines):
+    for i, (n, ln) in enumerate(lines):
         parts = ln.split()
         if len(parts) < dim:
-            raise ValueError(f"{path}: line {i + 2} has {len(parts)} fields, expected {dim}")
+            raise ValueError(f"{path}: line {n} has {len(parts)} fields, expected {dim}")
         try:
             X[i] = [float(v) for v in parts[:dim]]
         except ValueError:
-            raise ValueError(f"{path}: line {i + 2} has a non-numeric component: {ln!r}") from None
+            raise ValueError(f"{path}: line {n} has a non-numeric component: {ln!r}") from None
+        if not np.all(np.isfinite(X[i])):
+            raise ValueError(f"{path}: line {n} has a NaN or infinite component: {ln!r}")
         labels.append(" ".join(parts[dim:]) or None)
     return X, labels
 
@@ -47,19 +64,21 @@ def read_dat(path: str | PathLike) -> tuple[np.ndarray, list | None]:
     lines = _rows(path)
     if not lines:
         raise ValueError(f"{path}: empty SOM_PAK data file")
-    try:
-        dim = int(lines[0].split()[0])
-    except ValueError:
-        raise ValueError(f"{path}: first line must give the dimension, got {lines[0]!r}") from None
+    n, first = lines[0]
+    dim = _header_int(path, n, first, first.split()[0], "the dimension")
     X, labels = _parse_vectors(lines[1:], dim, path)
+    if len(X) == 0:
+        raise ValueError(f"{path}: no data vectors after the header")
     return X, (labels if any(lab is not None for lab in labels) else None)
 
 
 def write_dat(path: str | PathLike, X, labels=None) -> None:
     """Write ``X`` (and optional per-row labels) as a SOM_PAK data file."""
     X = np.asarray(X, dtype=float)
-    if X.ndim != 2:
-        raise ValueError(f"X must be 2-D, got shape {X.shape}")
+    if X.ndim != 2 or X.shape[1] == 0:
+        raise ValueError(f"X must be 2-D with at least one column, got shape {X.shape}")
+    if not np.all(np.isfinite(X)):
+        raise ValueError("X contains NaN or infinite values, which SOM_PAK cannot read")
     _write_vectors(path, f"{X.shape[1]}", X, labels)
 
 
@@ -68,14 +87,22 @@ def read_cod(path: str | PathLike) -> tuple[SOM, list | None]:
     lines = _rows(path)
     if not lines:
         raise ValueError(f"{path}: empty SOM_PAK codebook file")
-    head = lines[0].split()
+    n, first = lines[0]
+    head = first.split()
     if len(head) < 5:
-        raise ValueError(
-            f"{path}: header must be 'dim topology xdim ydim neighbourhood', got {lines[0]!r}")
-    dim, topol, xdim, ydim, neigh = int(head[0]), head[1], int(head[2]), int(head[3]), head[4]
+        raise ValueError(f"{path}: line {n}: header must be 'dim topology xdim ydim "
+                         f"neighbourhood', got {first!r}")
+    dim = _header_int(path, n, first, head[0], "the dimension")
+    xdim = _header_int(path, n, first, head[2], "xdim")
+    ydim = _header_int(path, n, first, head[3], "ydim")
+    topol, neigh = head[1], head[4]
     if topol not in TOPOLOGIES or neigh not in NEIGHBORHOODS:
-        raise ValueError(f"{path}: unknown topology/neighbourhood {topol!r}/{neigh!r}")
+        raise ValueError(f"{path}: line {n}: unknown topology/neighbourhood "
+                         f"{topol!r}/{neigh!r}; expected one of {TOPOLOGIES} / {NEIGHBORHOODS}")
     X, labels = _parse_vectors(lines[1:], dim, path)
+    if len(X) != xdim * ydim:
+        raise ValueError(f"{path}: a {xdim}x{ydim} map needs {xdim * ydim} codebook lines, "
+                         f"the file has {len(X)}")
     som = SOM(xdim, ydim, topology=topol, neighborhood=neigh).set_codebook(X)
     return som, (labels if any(lab is not None for lab in labels) else None)
 
@@ -90,6 +117,11 @@ def write_cod(path: str | PathLike, som: SOM, labels=None) -> None:
 def _write_vectors(path, head, X, labels):
     if labels is not None and len(labels) != len(X):
         raise ValueError(f"labels must have {len(X)} entries, got {len(labels)}")
+    for i, lab in enumerate(labels or []):
+        if lab is not None and (not isinstance(lab, str) or not lab.strip()
+                                or any(c in lab for c in "\n\r")):
+            raise ValueError(f"labels[{i}] must be a non-empty string on one line (or None), "
+                             f"got {lab!r}")
     out = [head]
     for i, row in enumerate(X):
         line = " ".join(f"{v:.6g}" for v in row)
