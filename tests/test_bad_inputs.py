@@ -110,6 +110,12 @@ def _file(text):
 
 
 CASES += [
+    ("SOM gaussian radius 0", lambda: SOM(2, 2, neighborhood="gaussian", phases=[(10, 0.1, 0)])
+     .fit(np.ones((3, 2))), ValueError, "every Phase.radius must be > 0"),
+    ("SOM huge data", lambda: _som().distances(np.full((1, 3), 1e200)), ValueError,
+     "too large for the distance computation"),
+    ("SOM huge data winners", lambda: _som().winners(np.full((1, 3), 1e200)), ValueError,
+     "too large for the distance computation"),
     ("dat dimension 0", lambda: read_dat(_file("0\n1 2\n")), ValueError,
      r"line 1: the dimension must be >= 1, got 0"),
     ("dat dimension -2", lambda: read_dat(_file("-2\n1 2\n")), ValueError,

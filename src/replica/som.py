@@ -326,7 +326,11 @@ class SOM(ClassNamePrefixFeaturesOutMixin, TransformerMixin, ClusterMixin, BaseE
         dist = np.ascontiguousarray(self.lattice_distances(), dtype=self.codebook_.dtype)
         nb = _k.BUBBLE if self.neighborhood == "bubble" else _k.GAUSSIAN
         cb = np.ascontiguousarray(self.codebook_)
-        for ph in self._phases(phases, len(data)):
+        phases = self._phases(phases, len(data))
+        if self.neighborhood == "gaussian" and any(ph.radius <= 0 for ph in phases):
+            raise ValueError("a Gaussian neighbourhood (Eq. 3.4) divides by the radius: every "
+                             f"Phase.radius must be > 0, got {[ph.radius for ph in phases]}")
+        for ph in phases:
             order = self._sample_order(len(data), ph.rlen)
             _k.train_phase(cb, data, order, dist, float(ph.alpha), float(ph.radius), nb)
         if not np.all(np.isfinite(cb)):
@@ -376,6 +380,10 @@ class SOM(ClassNamePrefixFeaturesOutMixin, TransformerMixin, ClusterMixin, BaseE
         dist = np.empty(n, np.float64)
         cb = np.ascontiguousarray(self.codebook_)
         _k.best_two(cb, np.ascontiguousarray(X, dtype=cb.dtype), first, dist, second)
+        if not np.all(np.isfinite(dist)):
+            raise ValueError(f"X is too large for the distance computation in "
+                             f"{cb.dtype} (largest |x| {float(np.abs(X).max()):.3g}): scale "
+                             "the data first")
         return first, dist, second
 
     def winners(self, X) -> np.ndarray:
@@ -408,7 +416,11 @@ class SOM(ClassNamePrefixFeaturesOutMixin, TransformerMixin, ClusterMixin, BaseE
         """Euclidean distances ``|w_i - x|`` of every row of ``X`` to every unit, (n, n_units)."""
         X = self._check_X(X)
         cb = self.codebook_.astype(float)
-        d2 = (X**2).sum(1)[:, None] - 2.0 * X @ cb.T + (cb**2).sum(1)[None, :]
+        with np.errstate(over="ignore", invalid="ignore"):
+            d2 = (X**2).sum(1)[:, None] - 2.0 * X @ cb.T + (cb**2).sum(1)[None, :]
+        if not np.all(np.isfinite(d2)):
+            raise ValueError(f"X is too large for the distance computation (largest |x| "
+                             f"{float(np.abs(X).max()):.3g}): scale the data first")
         return np.sqrt(np.maximum(d2, 0.0))
 
     def activations(self, X, sigma: float = 0.5) -> np.ndarray:
