@@ -198,9 +198,9 @@ def test_pairing_a_tracker_with_the_current_symbol():
         ql.with_current_symbol(np.zeros((2, 5), np.int32), 0, 2)
 
 
-def test_mapping2_is_half_turn_symmetric(maps):
-    """The designed mapping 2 reads the same from every cell and its opposite: a property
-    that the book uses to explain why automata over readings cannot disambiguate it."""
-    g = maps["mapping2"].grid
-    np.testing.assert_array_equal(g, g[::-1, ::-1])
-    assert not np.array_equal(maps["mapping1"].grid, maps["mapping1"].grid[::-1, ::-1])
+def test_no_mapping_is_half_turn_symmetric(maps):
+    """Under a half-turn about the goal the two regions of a mapping-2 symbol would read alike
+    along mirrored walks; neither design has that symmetry (all symmetries of the square are
+    checked in test_gridworld_mappings.py)."""
+    for m in maps.values():
+        assert not np.array_equal(m.grid, m.grid[::-1, ::-1]), m.name

@@ -120,7 +120,12 @@ class SensorMapping:
 
 
 def load_mappings(path: str | os.PathLike | None = None) -> dict[str, SensorMapping]:
-    """The designed mappings of Fig. 3.7 (``data/gridworld_mappings.json`` by default)."""
+    """The designed mappings of Fig. 3.7 (``data/gridworld_mappings.json`` by default).
+
+    Each entry gives the rows and a ``design`` note; mapping 2 also lists the ``properties``
+    Sect. 3.5 states for it, as the replica reads them, and the ``construction`` that found it
+    (:func:`replica.gridworld_design.design_mapping2`, which regenerates it).
+    """
     if path is None:
         from .figures import project_root
 
