@@ -56,9 +56,11 @@ for text in [
     "data's bounding box. A first reading (ordering over 10% with alpha 0.05 and half the "
     "longer side) left some 6x6 maps of Fig. 3.3 folded (topographic error up to 0.11 against "
     "at most 0.016 with this recipe) and was replaced by it for that reason.",
-    "Table 3.1 map sizes: 6x6, 8x8 and 10x10 per class map for d = 2, 4, 6; the single "
-    "calibrated SOM has as many units as both class maps together (12x6, 16x8, 20x10), as the "
-    "sonar (12x6 vs 2 x 6x6) and vowel (100 vs 99 units) comparisons of Sect. 3.2.4 do.",
+    "Table 3.1 map sizes: 6x6, 8x8 and 10x10 for d = 2, 4, 6 ('The studied size is 6x6, 8x8, "
+    "and 10x10'), for every class map and for the single calibrated SOM of the claims; a "
+    "single SOM with as many units as both class maps together (12x6, 16x8, 20x10), as the "
+    "sonar (12x6 vs 2 x 6x6) and vowel (100 vs 99 units) comparisons of Sect. 3.2.4 have, is "
+    "run beside it as a sensitivity check (the 'One SOM (2x units)' column).",
     "Table 3.1 training and test sets are drawn afresh for every seed (2000 samples per class "
     "each); reported values are means over seeds.",
     "Units that no training sample wins stay unlabelled; a test sample is classified by the "
@@ -83,36 +85,28 @@ WHY = {
     "c3.1-lvq-easy-d4": "plain LVQ1 with 5d codebooks stays 2-4 points above the cited LVQ at "
     "d = 4 and 6 whatever its length (5-200 epochs) or start; Kohonen et al. tuned theirs, and "
     "more codebooks (20d) close 1-2 points of the gap; no MSOM value depends on it",
-    "c3.1-order-onesom-degrades": "the replica's single calibrated SOM improves slowly with d "
-    "instead of worsening (each one-SOM cell is within 3 points of the thesis, the trend is "
-    "not); with a map of one class map's size it is flat (see the 'One SOM (class-map size)' "
-    "column), still not worse at d = 6",
+    "c3.1-order-onesom-degrades": "the replica's single calibrated SOM does not worsen from "
+    "d = 2 to d = 6 in the easy problem, at the stated size nor with twice the units (values "
+    "in the note)",
     "c3.2-sonar-msom-separate": "on the aspect-angle split of the original files the maps do "
     "much better than the thesis; on random halves of the data they give the thesis's values "
     "(the 'random halves' rows), which suggests the thesis split at random: Gorman & "
     "Sejnowski's aspect-angle-independent results, 77.1-84.7%, are the range the thesis quotes",
-    "c3.2-vowel-msom": "the replica's eleven 3x3 maps do about 5 points better than the "
-    "thesis's 52%, with the training schedule the thesis leaves open chosen as in its other "
-    "chapters; still below the 1-NN rule (56.3%), as the thesis's MSOM is",
-    "c3.2-vowel-onesom": "the replica's single 10x10 map does better than the thesis's 36%, yet "
-    "stays about 13 points below the multiple SOMs (thesis: 16 points), so the comparison the "
-    "thesis draws holds",
+    "c3.2-vowel-msom": "the training schedule, which the thesis leaves open, moves the "
+    "replica's eleven 3x3 maps by the range in the note",
+    "c3.2-vowel-onesom": "the training schedule, which the thesis leaves open, moves the "
+    "replica's single 10x10 map by the range in the note; the comparison the thesis draws "
+    "(the multiple SOMs well above the single map) is in Table 3.2",
 }
 WHY.update({
-    "c3.5-order-symbol-map2-flat": "on the designed mapping 2 a fixed symbol-to-action policy "
-    "still reaches the goal from part of the grid (the best one averages 34.6 steps against "
-    "75.5 at random), so learning on the current symbol improves; the thesis's layout left "
-    "no such policy",
-    "c3.5-order-topology-better": "true for mapping 1; not for the designed mapping 2, which "
-    "is symmetric under a half-turn about the goal (every cell has the symbol of its opposite "
-    "cell), so no sequence of readings tells the two regions of a symbol apart and its "
-    "topology FSA minimizes to 3 states that carry almost nothing; the thesis's mapping 2 "
-    "cannot have had that symmetry",
-    "c3.5-order-elman-map2": "the extracted FSA helps more than the topology FSA on mapping 2 "
-    "but does not make it learnable, for the same half-turn symmetry of the designed layout",
-    "c3.5-order-intervals": "with one extracted network per interval count and three runs "
-    "each, the spread of the runs (sd of the last 300 trials 26-35 steps) is as large as the "
-    "differences between 4, 5 and 6 intervals",
+    "c3.5-order-elman-map2": "on the designed mapping 2 the FSA extracted from the 4-2-4 "
+    "network improves on the current symbol, but by less than half, and stays well above the "
+    "topology FSA: its states say less than the topology FSA's about which of the two regions "
+    "of a symbol the agent is in",
+    "c3.5-order-intervals": "the 4-interval FSA is the least stable and the 6-interval one "
+    "ends lower than the 5-interval one, as the thesis says, but it reaches the halfway level "
+    "at the same time as the 5-interval one, not later; with three runs per interval count, "
+    "the runs of one count differ as much as the counts do",
     "c3.5-elman1-mse-train": "the designed mapping 1 has large regions, so the next reading "
     "mostly repeats the current one and is easier to predict than on the thesis's layout; the "
     "validation MSE is within tolerance",
@@ -160,23 +154,10 @@ replica.figures.save(t31, "tab3.1")
 t31.round(2)
 
 # %%
-fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-for ax, problem in zip(axes, ("easy", "hard")):
-    dims = sorted(runs[runs.problem == problem].d.unique())
-    ax.plot(dims, [ch3.cell_stats(runs, problem, d, "Theory")[0] for d in dims], "k--",
-            label="Bayes error")
-    methods = [m for m in ch3.TABLE_3_1_CLAIM_KEYS if m != "Theory"]
-    for k, m in enumerate(methods):
-        st = [ch3.cell_stats(runs, problem, d, m) for d in dims]
-        tv = [ch3.cited_table_3_1(thesis, m, problem, d) for d in dims]
-        plotting.thesis_vs_replica(ax, dims, [s[0] for s in st], [s[1] for s in st], tv,
-                                   label=m, offset=0.08 * (k - 2))
-    ax.set_title(f"{problem} problem (mean ± sd over seeds; squares: thesis)")
-    ax.set_xlabel("dimension d")
-    ax.set_xticks(dims)
-axes[0].set_ylabel("% test error")
-axes[1].legend(fontsize=7, ncol=2)
-fig.tight_layout()
+# the thesis's own columns; its BP and LVQ columns are cited (t31's "BP cited", "LVQ cited")
+own31 = {m: {(p, int(d)): ch3.cited_table_3_1(thesis, m, p, int(d))
+             for p, d in zip(t31.problem, t31.d)} for m in ("One SOM", "MSOM(1)", "MSOM(2)")}
+fig = plotting.table_3_1_errors(t31, own31)
 replica.figures.save(fig, "tab3.1")
 
 # %% [markdown]
@@ -188,7 +169,7 @@ replica.figures.save(fig, "tab3.1")
 
 # %%
 notes = {"Theory": "exact Bayes error from (noncentral) chi-square probabilities",
-         "One SOM": "one calibrated SOM with 2x the class-map units",
+         "One SOM": "one calibrated SOM of the class maps' size (6x6, 8x8, 10x10)",
          "MSOM(1)": "MSOM separate labelling", "MSOM(2)": "MSOM joint labelling",
          "BP (replica)": "replica's own MLP (8 tanh hidden units) vs the value cited from "
                          "Kohonen et al. 1988",
@@ -203,7 +184,40 @@ for method, key in ch3.TABLE_3_1_CLAIM_KEYS.items():
                 extra = "" if method == "Theory" else f"; mean of {n} seeds, sd {s:.2f}"
                 claims.record(cid, round(m, 3), note=notes[method] + extra, why=WHY)
 for cid, (value, text) in ch3.table_3_1_order_claims(runs, thesis).items():
-    claims.record(cid, value, note=text, why=WHY)
+    claims.record(cid, value, note=text, why=None if value else WHY)
+
+# %% [markdown]
+# ## Sonar and vowel: how much the open training schedule moves the results
+#
+# The thesis prints the training lengths of Sect. 3.2.4 (500 and 2200 epochs), not the
+# learning rates, the radii or the share of ordering and fine tuning. Every sonar and vowel run
+# below is repeated under each schedule of `ch3.SCHEDULE_VARIANTS` with the same seeds; the
+# claims use the chapter's recipe, and their notes give the range over all schedules, the test
+# of whether the open schedule could explain a deviation.
+
+# %%
+sens = ch3.schedule_sensitivity(mode, seed)
+replica.figures.save(sens, "ch3.2-schedule-sensitivity")
+
+
+def schedule_note(cid, problem, split, method):
+    """The range of a claim's value over the schedules, and what it says about the claim."""
+    sel = sens[(sens.problem == problem) & (sens.split == split) & (sens.method == method)]
+    lo, hi = float(sel["mean"].min()), float(sel["mean"].max())
+    t, tol = float(thesis.loc[cid, "thesis"]), float(thesis.loc[cid, "tolerance"])
+    text = f"{lo:.1f}-{hi:.1f} over the {len(sel)} training schedules of the sensitivity table"
+    if lo > t + tol or hi < t - tol:
+        text += (" (outside the tolerance under every schedule: the open schedule does not "
+                 "explain it)")
+    elif lo >= t - tol and hi <= t + tol:
+        text += " (within the tolerance under every schedule)"
+    else:
+        text += " (within the tolerance under some schedules only)"
+    return text
+
+
+sens.pivot_table(index=["problem", "split", "method"], columns="schedule", values="mean",
+                 sort=False).round(1)
 
 # %% [markdown]
 # ## Sonar: mines vs rocks (Sect. 3.2.4)
@@ -223,7 +237,8 @@ for method, cid in sonar_ids.items():
     r, alt = by.loc[("aspect-angle", method)], by.loc[("random halves", method)]
     claims.record(cid, round(float(r["mean"]), 3),
                   note=f"aspect-angle split; mean of {int(r['n'])} seeds, sd {r['std']:.2f}; "
-                  f"on random halves {alt['mean']:.1f} (sd {alt['std']:.2f})", why=WHY)
+                  f"on random halves {alt['mean']:.1f} (sd {alt['std']:.2f}); "
+                  + schedule_note(cid, "sonar", "aspect-angle", method), why=WHY)
 sonar_tab.round(2)
 
 # %% [markdown]
@@ -249,10 +264,12 @@ t32["thesis"] = [*(v for _, _, v in ch3.ROBINSON_1989), 56, 36, 52]
 replica.figures.save(t32, "tab3.2")
 claims.record("c3.2-vowel-msom", round(float(vs.loc["Multiple SOM", "mean"]), 3),
               note=f"11 maps of 3x3, joint labelling; mean of {int(vs.loc['Multiple SOM', 'n'])} seeds, "
-              f"sd {vs.loc['Multiple SOM', 'std']:.2f}", why=WHY)
+              f"sd {vs.loc['Multiple SOM', 'std']:.2f}; "
+              + schedule_note("c3.2-vowel-msom", "vowel", "standard", "Multiple SOM"), why=WHY)
 claims.record("c3.2-vowel-onesom", round(float(vs.loc["Single SOM", "mean"]), 3),
               note=f"one 10x10 map; mean of {int(vs.loc['Single SOM', 'n'])} seeds, "
-              f"sd {vs.loc['Single SOM', 'std']:.2f}", why=WHY)
+              f"sd {vs.loc['Single SOM', 'std']:.2f}; "
+              + schedule_note("c3.2-vowel-onesom", "vowel", "standard", "Single SOM"), why=WHY)
 claims.record("c3.2-vowel-nn", round(nn, 3), note="1-NN on the standard split, computed")
 t32.round(1)
 
@@ -285,8 +302,12 @@ maps = gridworld.load_mappings()
 for text in [
     "Fig. 3.7's mappings are not printed: they were designed from the text (data/"
     "gridworld_mappings.json). Mapping 1: a ring F around the goal and nine sectors C, A, B, D, "
-    "E, D, C, A, B (10 regions, 6 symbols) admitting the walk of Fig. 3.6. Mapping 2: the eight "
-    "octants, each symbol on two opposite ones (8 regions, 4 symbols).",
+    "E, D, C, A, B (10 regions, 6 symbols) admitting the walk of Fig. 3.6. Mapping 2: each symbol A-D on "
+    "two regions on opposite sides of the goal (8 regions), no symmetry of the square, no "
+    "fixed symbol-to-action policy averaging under half the 100-step cap, and a minimized "
+    "topology FSA that tells the two regions of every symbol apart; among the nearest-site "
+    "layouts of a seeded search (replica.gridworld_design.design_mapping2) with these "
+    "properties, the one on which the best fixed policy needs the most steps.",
     "The temperature of Eq. 3.18 falls once per trial; the learning rate of Eq. 3.16 uses the "
     "count of updates of the pair so far (1 at the first).",
     "With an automaton the learner's state is (state reached by the earlier readings, current "
@@ -344,8 +365,8 @@ claims.record("c3.5-map2-regions", maps["mapping2"].n_regions,
 topo = ch35.topology_automata(maps)
 for fid, name in (("fig3.8", "mapping1"), ("fig3.9", "mapping2")):
     t = topo[name]
-    fig, ax = plt.subplots(figsize=(6, 6))
-    t["min"].draw(ax)
+    fig, ax = plt.subplots(figsize=(7, 7))
+    t["min"].draw(ax, layout="shell")
     ax.set_title(f"{name}: minimized topology FSA, {t['min'].n_states} states, "
                  f"{t['min'].n_transitions} transitions", fontsize=9)
     replica.figures.save(fig, fid)
@@ -488,15 +509,17 @@ sizes
 # the topology FSA brings it to about 11 steps, and the FSA extracted from the 6-2-6 Elman
 # network with 6 intervals to about 22, more slowly (thesis: all runs converge, slower than the
 # topology FSA). The extracted automata are of the thesis's size: 33 states and 146
-# transitions against 23 and 113 for mapping 1, 24 and 80 against 13 and 48 for mapping 2.
-# Mapping 2 deviates, and the reason is the designed layout: its eight octants are symmetric
-# under a half-turn about the goal, so the two regions of a symbol produce exactly the same
-# readings and no automaton over readings can separate them (its topology FSA minimizes to 3
-# states; its minimal cell FSA, 13 states and 46 transitions, is the size of the thesis's
-# extracted FSA). A fixed policy on the current symbol is also less hopeless than in the
-# thesis (34.6 steps at best). A window of the last symbols *and actions* does break the
-# symmetry, and the table of conditions shows what it buys: with k = 2 the greedy policy
-# averages 47 steps on mapping 2, against 64 for the current symbol.
+# transitions against 23 and 113 for mapping 1; for mapping 2 the ledger gives them.
+# Mapping 2 is designed from the properties the text states (`data/gridworld_mappings.json`
+# lists them with the passages): each symbol on two regions on opposite sides of the goal, no
+# fixed symbol-to-action policy averaging under half the 100-step cap, and reading sequences
+# that tell the two regions of a symbol apart, so that the layout has no symmetry about the
+# goal. On it the current symbol alone stays near the random policy and the topology FSA takes
+# the agent far below it, as in the thesis. The FSA extracted from the 4-2-4 network improves
+# on the current symbol by less than the thesis reports and stays above the topology FSA, and
+# the order the thesis gives for 4, 5 and 6 intervals is only partly seen through the spread
+# of three runs. The table of conditions adds a memory without an automaton, a window of the
+# last symbols *and actions*.
 
 # %%
 ledger = claims.build_ledger(run.out)

@@ -370,7 +370,7 @@ def test_to_dot_of_a_minimised_topology_fsa():
         assert f'{q} -> {t} [label="{m.edge_label(ks)}"];' in dot
 
 
-@pytest.mark.parametrize("layout", ["circular", "spring"])
+@pytest.mark.parametrize("layout", ["circular", "shell", "spring"])
 def test_draw_runs_on_agg(layout):
     m = topology_fsa(GRID_HUB, ABCDE).minimize()
     fig, ax = plt.subplots()
@@ -386,6 +386,41 @@ def test_draw_runs_on_agg(layout):
         plt.close("all")
     with pytest.raises(ValueError, match="layout"):
         m.draw(layout="grid")
+
+
+def test_draw_shell_keeps_labels_clear_of_the_states():
+    """Fig. 3.8: every state and transition label is drawn, no transition label lies on a
+    state's disc or on another label, and the state labels are drawn above the arcs."""
+    from replica import gridworld
+
+    mapping = gridworld.load_mappings()["mapping1"]
+    m = topology_fsa(mapping.grid, mapping.alphabet).minimize()
+    fig, ax = plt.subplots(figsize=(7, 7))
+    try:
+        m.draw(ax, layout="shell")
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        texts = [t for t in ax.texts if t.get_text()]
+        states = [t for t in texts if t.get_text().isdigit()]
+        arcs = [t for t in texts if not t.get_text().isdigit()]
+        assert sorted(int(t.get_text()) for t in states) == list(range(m.n_states))
+        assert sorted(t.get_text() for t in arcs) == sorted(
+            m.edge_label(ks) for ks in m.edges().values())
+        centres = ax.transData.transform(ax.collections[0].get_offsets())
+        assert np.allclose(centres, [ax.transData.transform(t.get_position()) for t in states])
+        radius = 0.5 * np.sqrt(600.0) * fig.dpi / 72
+        boxes = [t.get_window_extent(renderer) for t in arcs]
+        for b in boxes:
+            dx = np.maximum.reduce([b.x0 - centres[:, 0], np.zeros(len(centres)),
+                                    centres[:, 0] - b.x1])
+            dy = np.maximum.reduce([b.y0 - centres[:, 1], np.zeros(len(centres)),
+                                    centres[:, 1] - b.y1])
+            assert np.hypot(dx, dy).min() > radius
+        assert not any(a.overlaps(b) for i, a in enumerate(boxes) for b in boxes[:i])
+        assert min(t.get_zorder() for t in states) > max(t.get_zorder() for t in arcs)
+        assert min(t.get_zorder() for t in states) > ax.collections[0].get_zorder()
+    finally:
+        plt.close(fig)
 
 
 # ---------------------------------------------------------------------- bad input

@@ -349,19 +349,57 @@ class Automaton:
         lines.append("}")
         return "\n".join(lines) + "\n"
 
+    def _ring_order(self, states: list) -> list:
+        """``states`` in an order round a circle that keeps the arcs between them short: the
+        total chord length is lowered by reversing stretches of the order (2-opt) until no
+        reversal shortens it; deterministic."""
+        n = len(states)
+        if n < 4:
+            return list(states)
+        idx = {q: k for k, q in enumerate(states)}
+        links = {(idx[a], idx[b]) for (a, b) in self.edges() if a != b and a in idx and b in idx}
+        links = sorted({(min(a, b), max(a, b)) for a, b in links})
+        order = list(range(n))
+
+        def cost(order):
+            where = np.empty(n, dtype=int)
+            where[order] = np.arange(n)
+            return sum(np.sin(np.pi * abs(int(where[a]) - int(where[b])) / n) for a, b in links)
+
+        best = cost(order)
+        improved = True
+        while improved:
+            improved = False
+            for i in range(1, n - 1):
+                for j in range(i + 1, n):
+                    trial = order[:i] + order[i:j + 1][::-1] + order[j + 1:]
+                    c = cost(trial)
+                    if c < best - 1e-12:
+                        order, best, improved = trial, c, True
+        return [states[k] for k in order]
+
     def draw(self, ax=None, layout: str = "circular", node_labels: str = "index",
              seed: int = 0, node_size: float = 600.0, font_size: float = 8.0):
         """Draw the states and labelled transitions with matplotlib (Figs. 3.8, 3.12).
 
-        ``layout`` is ``"circular"``, ``"spring"`` (seeded by ``seed``) or ``"kamada_kawai"``
-        (networkx layouts); ``node_labels`` is ``"index"`` or ``"names"``. The initial state is
-        drawn with a heavy outline and an entering arrow; the symbols of parallel transitions
-        are written together (``"A,B"``). Returns the axes.
+        ``layout`` is ``"circular"``, ``"shell"`` (the initial state in the centre, the others
+        on a circle: the layout of an automaton whose initial state reaches every other),
+        ``"spring"`` (seeded by ``seed``) or ``"kamada_kawai"`` (networkx layouts);
+        ``node_labels`` is ``"index"`` or ``"names"``. The initial state is drawn with a heavy
+        outline and an entering arrow; a self-loop leaves its state where the fewest arcs do;
+        the symbols of parallel transitions are written together (``"A,B"``), each label on
+        its arc at the point clearest of the states and of the labels already placed, and
+        state labels are drawn above everything. Returns the axes.
         """
         import matplotlib.pyplot as plt
         import networkx as nx
+        from matplotlib.patches import FancyArrowPatch
+        from matplotlib.path import Path
 
+        others = [q for q in range(self.n_states) if q != self.initial]
         layouts = {"circular": lambda g: nx.circular_layout(g),
+                   "shell": lambda g: nx.shell_layout(g, [[self.initial],
+                                                          self._ring_order(others)]),
                    "spring": lambda g: nx.spring_layout(g, seed=seed),
                    "kamada_kawai": lambda g: nx.kamada_kawai_layout(g)}
         if layout not in layouts:
@@ -376,43 +414,117 @@ class Automaton:
         g.add_edges_from(edges)
         pos = (layouts[layout](g) if self.n_states > 1 else {0: np.zeros(2)})
         pos = {q: np.asarray(p, dtype=float) for q, p in pos.items()}
+        xy = np.array([pos[q] for q in range(self.n_states)])
+        span = max(np.ptp(xy, axis=0).max(), 1.0)
+        centre = xy.mean(axis=0)
+        # fixed limits, so that sizes in points convert to data units
+        lo, hi = xy.min(axis=0) - 0.28 * span, xy.max(axis=0) + 0.28 * span
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        ax.set_axis_off()
+        box = ax.get_position()
+        fw, fh = ax.figure.get_size_inches()
+        per_point = max((hi[0] - lo[0]) / (72 * fw * box.width),
+                        (hi[1] - lo[1]) / (72 * fh * box.height))  # data units per point
+        r_node = 0.5 * np.sqrt(node_size) * per_point
+
         colours = ["#f4d58d" if q == self.initial else "#dbe9f6" for q in g.nodes]
         widths = [3.0 if q == self.initial else 1.0 for q in g.nodes]
-        nx.draw_networkx_nodes(g, pos, ax=ax, node_size=node_size, node_color=colours,
-                               edgecolors="black", linewidths=widths)
+        nodes = nx.draw_networkx_nodes(g, pos, ax=ax, node_size=node_size, node_color=colours,
+                                       edgecolors="black", linewidths=widths)
+        nodes.set_zorder(3)
         labels = {q: (str(q) if node_labels == "index" else self.state_names[q]) for q in g.nodes}
-        nx.draw_networkx_labels(g, pos, labels=labels, ax=ax, font_size=font_size)
+        for q, text in labels.items():
+            ax.text(*pos[q], text, fontsize=font_size, ha="center", va="center", zorder=5)
         rad = 0.15
         arcs = [e for e in edges if e[0] != e[1]]
-        loops = [e for e in edges if e[0] == e[1]]
         if arcs:
             nx.draw_networkx_edges(g, pos, edgelist=arcs, ax=ax, node_size=node_size,
                                    arrows=True, arrowstyle="-|>",
                                    connectionstyle=f"arc3,rad={rad}")
-        if loops:
-            nx.draw_networkx_edges(g, pos, edgelist=loops, ax=ax, node_size=node_size,
-                                   arrows=True, arrowstyle="-|>")
-        span = max(np.ptp(np.array(list(pos.values())), axis=0).max(), 1.0)
-        for (q, t), ks in edges.items():
-            p, r = pos[q], pos[t]
-            if q == t:
-                where = p + np.array([0.0, 0.11 * span])
-            else:
-                d = r - p
-                # midpoint of matplotlib's arc3 quadratic Bezier: m + rad/2 (dy, -dx)
-                where = (p + r) / 2 + 0.5 * rad * np.array([d[1], -d[0]])
-            ax.text(*where, self.edge_label(ks), fontsize=font_size, ha="center", va="center",
-                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
-        # the entering arrow of the initial state, pointing inwards from outside the layout
+
+        def free_direction(q, taken=()):
+            """The unit vector out of ``q`` farthest in angle from its arcs and ``taken``;
+            among near ties the one pointing away from the layout's centre."""
+            used = [np.arctan2(*(pos[t] - pos[q])[::-1]) for (a, t) in arcs if a == q]
+            used += [np.arctan2(*(pos[a] - pos[q])[::-1]) for (a, t) in arcs if t == q]
+            used += [np.arctan2(d[1], d[0]) for d in taken]
+            out = pos[q] - centre
+            away = np.arctan2(out[1], out[0]) if np.hypot(*out) > 1e-9 else np.pi / 2
+            cand = away + np.deg2rad(np.arange(0, 360, 5))
+            if not used:
+                return np.array([np.cos(away), np.sin(away)])
+            gap = np.array([min(abs((c - u + np.pi) % (2 * np.pi) - np.pi) for u in used)
+                            for c in cand])
+            best = cand[np.flatnonzero(gap >= gap.max() - np.deg2rad(10))]
+            off = np.abs((best - away + np.pi) % (2 * np.pi) - np.pi)
+            a = best[np.argmin(off)]
+            return np.array([np.cos(a), np.sin(a)])
+
+        # obstacles for the labels: (centre, radius) in data units
+        obstacles = [(pos[q], r_node) for q in range(self.n_states)]
+        arrow_dir = {}
         p0 = pos[self.initial]
-        out = p0 - np.mean(np.array(list(pos.values())), axis=0)
-        out = out / np.linalg.norm(out) if np.linalg.norm(out) > 1e-9 else np.array([-1.0, 0.0])
-        ax.annotate("", xy=p0, xytext=p0 + 0.2 * span * out,
+        start = free_direction(self.initial)
+        arrow_dir[self.initial] = start
+        length = min(0.2 * span, 4.5 * r_node)
+        ax.annotate("", xy=p0, xytext=p0 + (r_node + length) * start, zorder=2,
                     arrowprops=dict(arrowstyle="-|>", lw=2.0, color="firebrick",
                                     shrinkA=0, shrinkB=0.6 * np.sqrt(node_size)))
-        ax.set_axis_off()
-        ax.set_aspect("equal")
-        ax.margins(0.15)
+        for f in np.linspace(0.3, 1.0, 4):
+            obstacles.append((p0 + (r_node + f * length) * start, 0.25 * length))
+
+        r_label = 0.75 * font_size * per_point  # half a line of text, with a margin
+        placed = []
+
+        def place(candidates, text):
+            half = r_label * max(1.0, 0.6 * len(text))
+
+            def clearance(c):
+                gaps = [np.hypot(*(c - o)) - r - half for o, r in obstacles]
+                gaps += [np.hypot(*(c - o)) - r - half for o, r in placed]
+                return min(gaps)
+
+            scores = [clearance(c) for c in candidates]
+            ok = [k for k, s in enumerate(scores) if s >= 0.2 * r_label]
+            best = candidates[ok[0] if ok else int(np.argmax(scores))]
+            placed.append((best, half))
+            ax.text(*best, text, fontsize=font_size, ha="center", va="center", zorder=4,
+                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.85))
+
+        def rot(v, deg):
+            a = np.deg2rad(deg)
+            return np.array([v[0] * np.cos(a) - v[1] * np.sin(a),
+                             v[0] * np.sin(a) + v[1] * np.cos(a)])
+
+        # self-loops: a drop-shaped arc leaving the state in its free direction
+        loop_len = 3.2 * r_node
+        loops = {}
+        for (q, t) in edges:
+            if q != t:
+                continue
+            u = free_direction(q, taken=[arrow_dir[q]] if q in arrow_dir else ())
+            loops[q] = u
+            p = pos[q]
+            verts = [p + r_node * rot(u, 35), p + loop_len * rot(u, 40),
+                     p + loop_len * rot(u, -40), p + r_node * rot(u, -35)]
+            ax.add_patch(FancyArrowPatch(path=Path(verts, [1, 4, 4, 4]), arrowstyle="-|>",
+                                         mutation_scale=10, color="k", lw=1.0,
+                                         shrinkA=0, shrinkB=0, zorder=2))
+            obstacles.append((p + 0.55 * loop_len * u, 0.35 * loop_len))
+        for (q, t), ks in edges.items():
+            text = self.edge_label(ks)
+            if q == t:
+                u = loops[q]
+                place([pos[q] + (0.7 * loop_len + r_label * max(1.0, 0.3 * len(text))) * u],
+                      text)
+                continue
+            p, r = pos[q], pos[t]
+            d = r - p
+            c = (p + r) / 2 + rad * np.array([d[1], -d[0]])  # arc3's control point
+            ts = (0.5, 0.42, 0.58, 0.34, 0.66, 0.27, 0.73, 0.2, 0.8)
+            place([(1 - s) ** 2 * p + 2 * (1 - s) * s * c + s ** 2 * r for s in ts], text)
         return ax
 
 

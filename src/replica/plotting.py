@@ -6,7 +6,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 __all__ = ["som_grid", "class_densities_1d", "data_and_maps_2d", "thesis_vs_replica",
-           "torque_map", "information_bars", "seed_curves"]
+           "table_3_1_errors", "torque_map", "information_bars", "seed_curves"]
 
 CLASS_COLOURS = ("tab:blue", "tab:orange")
 
@@ -73,6 +73,65 @@ def thesis_vs_replica(ax, x, mean, std, thesis=None, label="replica", color=None
         ax.plot(x, thesis, "s", mfc="none", ms=8, color=line[0].get_color(),
                 label=f"{label}: thesis")
     return ax
+
+
+#: The literature values Table 3.1 prints beside the thesis's own (Kohonen et al. 1988):
+#: the column of ``summarise_table_3_1`` that holds them, its label and the replica's
+#: baseline drawn in the same colour.
+CITED_TABLE_3_1 = {"BP cited": ("BP, cited from Kohonen et al. 1988", "BP (replica)"),
+                   "LVQ cited": ("LVQ, cited from Kohonen et al. 1988", "LVQ1 (replica)")}
+
+
+def table_3_1_errors(table, thesis=None, methods=None) -> plt.Figure:
+    """Table 3.1 drawn: % test error against the dimension d, one panel per problem.
+
+    ``table`` is :func:`replica.experiments.ch3.summarise_table_3_1`'s (one row per problem
+    and d; a column of means and one of standard deviations, ``"<method> sd"``, per method;
+    ``Theory``, the Bayes error, dashed; the values the thesis cites from Kohonen et al.
+    (1988), ``BP cited`` and ``LVQ cited``, if present). ``methods`` are the replica's columns
+    drawn as mean ± sd over seeds (default: every method column but ``Theory``). ``thesis``
+    (``{method: {(problem, d): value}}``) are the thesis's own results, drawn as open
+    squares in the method's colour; the cited literature values are open diamonds labelled
+    as cited, in the colour of the replica's baseline that stands in for them.
+    """
+    sd_cols = {c[:-3] for c in table.columns if c.endswith(" sd")}
+    methods = [m for m in table.columns if m in sd_cols] if methods is None else list(methods)
+    problems = list(dict.fromkeys(table["problem"]))
+    fig, axes = plt.subplots(1, len(problems), figsize=(5.2 * len(problems), 4.0),
+                             squeeze=False)
+    axes = axes[0]
+    colours = {m: f"C{k}" for k, m in enumerate(methods)}
+    n = len(methods)
+    legend = {}  # label -> handle, in the order drawn
+    for ax, problem in zip(axes, problems):
+        t = table[table["problem"] == problem].sort_values("d")
+        d = t["d"].to_numpy(float)
+        if "Theory" in t:
+            h, = ax.plot(d, t["Theory"], "k--", marker="_", ms=14, lw=1.2)
+            legend.setdefault("Bayes error (theory)", h)
+        for k, m in enumerate(methods):
+            off = 0.07 * (k - (n - 1) / 2)
+            h = ax.errorbar(d + off, t[m], yerr=t[f"{m} sd"].fillna(0.0), fmt="o-", ms=4,
+                            capsize=3, lw=1.2, color=colours[m])
+            legend.setdefault(f"{m} (mean ± sd over seeds)", h)
+            if thesis and m in thesis:
+                v = [thesis[m].get((problem, int(x)), np.nan) for x in d]
+                h, = ax.plot(d + off, v, "s", mfc="none", ms=8, mew=1.3, color=colours[m])
+                legend.setdefault(f"{m}: thesis", h)
+        for col, (label, beside) in CITED_TABLE_3_1.items():
+            if col in t:
+                off = 0.07 * (methods.index(beside) - (n - 1) / 2) if beside in methods else 0
+                h, = ax.plot(d + off, t[col], "D", mfc="none", ms=8, mew=1.3,
+                             color=colours.get(beside, "0.3"))
+                legend.setdefault(label, h)
+        ax.set_title(f"{problem} problem", fontsize=10)
+        ax.set_xlabel("dimension d")
+        ax.set_xticks(sorted(set(d)))
+    axes[0].set_ylabel("% test error")
+    fig.tight_layout(rect=(0, 0.2, 1, 1))
+    fig.legend(list(legend.values()), list(legend), loc="lower center", ncol=3, fontsize=7.5,
+               frameon=False, bbox_to_anchor=(0.5, 0.0))
+    return fig
 
 
 def sensor_mapping(ax, mapping, walk=None, title=None, cmap="Pastel1"):
@@ -144,13 +203,49 @@ def _hexagons(ax, som, facecolors, edgecolor="0.6", lw=0.3):
     return pos
 
 
-def map_values(ax, som, values, cmap="gray", vmin=0.0, vmax=1.0, title=None):
-    """Per-unit values on the map lattice (hexagons), e.g. mean activations (Fig. 4.3)."""
+def _colorbar_beside(ax, cmap, vmin, vmax, label):
+    """A colour bar of ``cmap`` over [vmin, vmax] labelled ``label``, beside one axes (as
+    tall as the drawn map, whatever its aspect)."""
+    from matplotlib.cm import ScalarMappable
+    from mpl_toolkits.axes_grid1 import make_axes_locatable
+
+    sm = ScalarMappable(norm=plt.Normalize(vmin, vmax), cmap=plt.get_cmap(cmap))
+    cax = make_axes_locatable(ax).append_axes("right", size="3%", pad=0.08)
+    cb = ax.figure.colorbar(sm, cax=cax)
+    cb.set_label(label, fontsize=8)
+    cb.ax.tick_params(labelsize=7)
+    return cb
+
+
+def _colorbar_right(fig, cmap, vmin, vmax, label, width=0.12, room=0.75):
+    """One colour bar of ``cmap`` over [vmin, vmax] labelled ``label`` on the right of all the
+    figure's panels, in a strip of ``room`` inches made after the layout is tightened."""
+    from matplotlib.cm import ScalarMappable
+
+    axes = [a for a in fig.axes if a.get_visible() and a.axison]
+    w = fig.get_figwidth()
+    right = 1.0 - room / w
+    fig.subplots_adjust(right=right)
+    boxes = [a.get_position() for a in axes]
+    lo, hi = min(b.y0 for b in boxes), max(b.y1 for b in boxes)
+    cax = fig.add_axes([right + 0.12 / w, lo, width / w, hi - lo])
+    sm = ScalarMappable(norm=plt.Normalize(vmin, vmax), cmap=plt.get_cmap(cmap))
+    cb = fig.colorbar(sm, cax=cax)
+    cb.set_label(label, fontsize=8)
+    cb.ax.tick_params(labelsize=7)
+    return cb
+
+
+def map_values(ax, som, values, cmap="gray", vmin=0.0, vmax=1.0, title=None, colorbar=None):
+    """Per-unit values on the map lattice (hexagons), e.g. mean activations (Fig. 4.3); with
+    ``colorbar`` (its label) a colour bar of the grey levels is drawn beside the map."""
     cm = plt.get_cmap(cmap)
     norm = plt.Normalize(vmin, vmax)
     _hexagons(ax, som, cm(norm(np.asarray(values, float))))
     if title:
         ax.set_title(title, fontsize=9)
+    if colorbar:
+        _colorbar_beside(ax, cmap, vmin, vmax, colorbar)
     return ax
 
 
@@ -180,10 +275,12 @@ def region_map(ax, som, classes, regions, title=None, colors=None):
 
 def umatrix_labels(ax, som, title=None):
     """The U-matrix in grey levels (far = dark) with each unit's first and second label;
-    unlabelled units as dots (Fig. 4.13)."""
+    unlabelled units as dots (Fig. 4.13); a colour bar gives the distances."""
     u = som.umatrix().ravel()
     cm = plt.get_cmap("gray_r")
     pos = _hexagons(ax, som, cm(plt.Normalize(u.min(), u.max())(u)))
+    _colorbar_beside(ax, "gray_r", float(u.min()), float(u.max()),
+                     "U-matrix: distance to neighbours")
     for i in range(som.n_units):
         lab, sec = som.label_index_[i], som.second_label_index_[i]
         if lab < 0:
@@ -221,9 +318,10 @@ def table_figure(table, title=None, fmt="{:.0f}", sd=None):
     return fig
 
 
-def activation_panels(som, states, mean_activation, ncols=None, suptitle=None):
+def activation_panels(som, states, mean_activation, ncols=None, suptitle=None,
+                      colorbar="mean activation (Eq. 4.1)"):
     """Figs. 4.3, 4.6, 4.7, 4.9, 4.10: one map per state, its mean activation in grey levels
-    (black 0, white 1)."""
+    (black 0, white 1), with one colour bar labelled ``colorbar`` for all the panels."""
     n = len(states)
     ncols = ncols or (n // 2 if n > 3 and n % 2 == 0 else n)
     nrows = -(-n // ncols)
@@ -235,6 +333,8 @@ def activation_panels(som, states, mean_activation, ncols=None, suptitle=None):
     if suptitle:
         fig.suptitle(suptitle, fontsize=10)
     fig.tight_layout()
+    if colorbar:
+        _colorbar_right(fig, "gray", 0.0, 1.0, colorbar)
     return fig
 
 
@@ -282,8 +382,11 @@ def activation_trajectory(ax, som, values, winners, title=None, color="tab:red")
     return ax
 
 
-def activation_trajectories(som, patterns: dict, ncols=None, suptitle=None) -> plt.Figure:
-    """One :func:`activation_trajectory` panel per label: ``{label: (values, winners)}``."""
+def activation_trajectories(som, patterns: dict, ncols=None, suptitle=None,
+                            colorbar="summed activation (Eq. 4.1), scaled to [0, 1]"
+                            ) -> plt.Figure:
+    """One :func:`activation_trajectory` panel per label: ``{label: (values, winners)}``, with
+    one colour bar labelled ``colorbar`` for all the panels."""
     n = len(patterns)
     ncols = ncols or min(n, 4)
     nrows = -(-n // ncols)
@@ -297,6 +400,8 @@ def activation_trajectories(som, patterns: dict, ncols=None, suptitle=None) -> p
     if suptitle:
         fig.suptitle(suptitle, fontsize=10)
     fig.tight_layout()
+    if colorbar:
+        _colorbar_right(fig, "gray", 0.0, 1.0, colorbar)
     return fig
 
 
@@ -332,9 +437,11 @@ def map_partition(ax, som, classes, unit_class, dangerous=(), title=None):
     return ax
 
 
-def activation_snapshots(som, frames: dict, after_contact, suptitle=None) -> plt.Figure:
+def activation_snapshots(som, frames: dict, after_contact, suptitle=None,
+                         colorbar="activation (Eq. 4.1) / its largest value") -> plt.Figure:
     """Fig. 4.28: instantaneous activations, one column per run and one row per instant
-    (time runs downwards)."""
+    (time runs downwards), each scaled to its largest value; one colour bar labelled
+    ``colorbar``."""
     labels = list(frames)
     nrows = len(after_contact)
     fig, axes = plt.subplots(nrows, len(labels), figsize=(2.6 * len(labels), 1.7 * nrows),
@@ -347,29 +454,49 @@ def activation_snapshots(som, frames: dict, after_contact, suptitle=None) -> plt
     if suptitle:
         fig.suptitle(suptitle, fontsize=10)
     fig.tight_layout()
+    if colorbar:
+        _colorbar_right(fig, "gray", 0.0, 1.0, colorbar)
     return fig
 
 
-def som_in_torque_space(som_map, title=None) -> plt.Figure:
-    """Figs. 5.14/5.22/5.28: a 3-D map over the filtered torques (data sample in grey, units
-    joined to their lattice neighbours), and its projection on (Mx, My)."""
-    cb, data = som_map.codebook, som_map.data
-    fig = plt.figure(figsize=(9, 4))
-    ax = fig.add_subplot(1, 2, 1, projection="3d")
-    ax.scatter(*data.T, s=1, color="0.75", alpha=0.4)
-    for a, b in som_map.edges:
-        ax.plot(*cb[[a, b]].T, color="k", lw=0.8)
-    ax.scatter(*cb.T, color="tab:red", s=8)
-    ax.set_xlabel("Mx (N m)")
-    ax.set_ylabel("My (N m)")
-    ax.set_zlabel("Mz (N m)")
-    ax2 = fig.add_subplot(1, 2, 2)
-    ax2.scatter(data[:, 0], data[:, 1], s=1, color="0.75", alpha=0.4)
-    for a, b in som_map.edges:
-        ax2.plot(cb[[a, b], 0], cb[[a, b], 1], color="k", lw=0.8)
-    ax2.plot(cb[:, 0], cb[:, 1], "o", color="tab:red", ms=3)
-    ax2.set_xlabel("Mx (N m)")
-    ax2.set_ylabel("My (N m)")
+TORQUE_PLANES = ((0, 1), (0, 2), (1, 2))
+_TORQUE_NAMES = ("Mx", "My", "Mz")
+
+
+def som_in_torque_space(som_map, title=None, planes=TORQUE_PLANES,
+                        quantiles=(0.01, 0.99)) -> plt.Figure:
+    """Figs. 5.14/5.22/5.28: the map in the space of the filtered torques, as its projections
+    on pairs of components (``planes``; default (Mx, My), the plane the thesis projects the
+    map on, then (Mx, Mz) and (My, Mz)): a sample of the training data in grey, the units
+    joined to their lattice neighbours and numbered. Each panel spans the ``quantiles`` of
+    the data (and every unit), so that the few far readings do not shrink the map to a dot;
+    the number of sample points outside is printed in the corner."""
+    cb, data = np.asarray(som_map.codebook, float), np.asarray(som_map.data, float)
+    fig, axes = plt.subplots(1, len(planes), figsize=(4.0 * len(planes), 4.0), squeeze=False)
+    for ax, (i, j) in zip(axes[0], planes):
+        lo = np.minimum(np.quantile(data[:, [i, j]], quantiles[0], axis=0),
+                        cb[:, [i, j]].min(axis=0))
+        hi = np.maximum(np.quantile(data[:, [i, j]], quantiles[1], axis=0),
+                        cb[:, [i, j]].max(axis=0))
+        pad = 0.08 * np.where(hi > lo, hi - lo, 1e-9)
+        lo, hi = lo - pad, hi + pad
+        out = ~((data[:, [i, j]] >= lo) & (data[:, [i, j]] <= hi)).all(axis=1)
+        ax.scatter(data[~out, i], data[~out, j], s=2, color="0.72", alpha=0.5, lw=0,
+                   rasterized=True)
+        for a, b in som_map.edges:
+            ax.plot(cb[[a, b], i], cb[[a, b], j], color="k", lw=0.7)
+        ax.plot(cb[:, i], cb[:, j], "o", color="tab:red", ms=4, zorder=3)
+        for k, (x, y) in enumerate(cb[:, [i, j]]):
+            ax.annotate(str(k), (x, y), xytext=(3, 3), textcoords="offset points", fontsize=6,
+                        color="tab:red", zorder=4)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_xlabel(f"{_TORQUE_NAMES[i]} (N m)")
+        ax.set_ylabel(f"{_TORQUE_NAMES[j]} (N m)")
+        ax.ticklabel_format(style="sci", scilimits=(-2, 2), axis="both")
+        ax.set_title(f"({_TORQUE_NAMES[i]}, {_TORQUE_NAMES[j]})", fontsize=9)
+        ax.text(0.98, 0.02, f"{int(out.sum())} of {len(data)} sample points outside",
+                transform=ax.transAxes, ha="right", va="bottom", fontsize=6.5, color="0.35")
     if title:
         fig.suptitle(title)
     fig.tight_layout()
