@@ -20,8 +20,9 @@ PYTHON = "3.11"
 
 @nox.session(python=PYTHON)
 def tests(session):
-    """The test suite, including a smoke execution of every chapter notebook."""
-    session.install("-e", ".[test]")
+    """The test suite, including a smoke execution of every chapter notebook and the
+    Stable-Baselines3 runs on the gymnasium environments (extra ``rl``)."""
+    session.install("-e", ".[test,rl]")
     session.run("python", "-m", "pytest", *session.posargs)
 
 

@@ -130,7 +130,7 @@ def test_som_features_scale_their_inputs():
     assert np.allclose(scaled.transform(x), [0.4, 0.0, 0.8])
     with pytest.raises(ValueError, match="scale"):
         SOMFeatures(som, scale=[1.0, 0.0, 1.0])
-    with pytest.raises(ValueError, match="3 numbers"):
+    with pytest.raises(ValueError, match="3 finite numbers"):
         scaled([0.1, 0.2])
 
 

@@ -5,7 +5,8 @@ sensor over a resin platform with three chamferless holes, in MuJoCo.
 - :mod:`~replica.zebra.kinematics`: forward kinematics, Jacobian, inverse kinematics;
 - :mod:`~replica.zebra.sensor`: sensor model, Butterworth filter (Eq. 5.1), weight compensation;
 - :mod:`~replica.zebra.cell`: the 140 Hz controller and the task primitives;
-- :mod:`~replica.zebra.env`: a gymnasium-style environment over those primitives;
+- :mod:`~replica.zebra.env`: a gymnasium environment over those primitives (``import replica``
+  registers it for ``gymnasium.make``);
 - :mod:`~replica.zebra.render`: offscreen pictures of the cell.
 
 Offscreen rendering needs an OpenGL backend: without a display, ``MUJOCO_GL`` defaults to
