@@ -280,9 +280,19 @@ claims.assume("Sect. 4.5: the regions S0-S6 are not printed; they are reconstruc
               "text and Table 4.14 (replica.qualitative's docstring). The plans of Figs. 4.35 "
               "and 4.39 are not printed either; they are read from Sects. 4.5.2-4.5.5 "
               "(replica.qualitative_plan's docstring).")
-claims.assume("The planner's task is a peg of 1 x 2 in a hole of width 1.1 (9.1% clearance); "
-              "its force sensor is the chapter's with that clearance, reactions from 2 to 5 kgf "
-              "while the arm presses (the readings near 0 kgf of Table 4.15 are not separable).")
+claims.assume("Sect. 4.5 prints no dimension of the planner's task: the peg is 1 x 2 (Sect. "
+              "4.3's 'the height of the peg is twice its width') in a hole of width 1.1 (9.1% "
+              "clearance, the replica's choice; Sect. 4.3's 1% is the only clearance the chapter "
+              "prints for its 2-D peg); its force sensor is the chapter's with that clearance, "
+              "reactions from 2 to 5 kgf while the arm presses (the readings near 0 kgf of "
+              "Table 4.15 are not separable).")
+claims.assume("Sect. 4.5 does not bound a run's length: a simulated run stops after "
+              f"{ch45.MAX_ACTIONS} plan actions (the example of Sect. 4.5.3 passes 25 states, "
+              "24 transitions). The "
+              "perception-based plan's claim is judged on the starts left of the hole "
+              "(x0 < -Wh/2, region S0; Sect. 4.5.6: 'the peg, however, must be located at the "
+              "left side of the hole at the beginning'); table ch4.5-sensitivity gives the c4.5 "
+              "claims' quantities for other clearances and caps.")
 task = ch45.TASK
 replica.figures.save(q.figure_4_31(task), "fig4.31")
 replica.figures.save(q.figure_4_32(task), "fig4.32")
@@ -317,16 +327,7 @@ derived = f"dx: {row('x')}; dy: {row('y')}; dalpha: {row('alpha')}"
 WHY45 = {
     "c4.5-t4.13": "the derived dr6/dy is +1 from the printed r6 = y + Hp cos((Wh - Wp)/Hp); "
     "the printed -1 would need r6 of the opposite sign; every other sign agrees inside the hole",
-    "c4.5-sequence": "Fig. 4.35 is not printed and the sequence depends on the plan read from "
-    "the text, the start and the step sizes: the replica reproduces the loop of backing, "
-    "rotating and touching the right corner, whose count falls with a longer BackStep, then "
-    "the jam on the right wall; with the 9.1% clearance chosen here a rotation from [S6,c2] "
-    "rarely reaches the wall, so the [S6,c3] [S6,c2,c3] [S6,c2] cycle repeats before the goal",
-    "c4.5-order-perception-plan": "driven by SOM-identified states only, the plan inserts the "
-    "peg from most but not all starts: the map misreads some states (about 10% of readings at "
-    "reactions 2-5 kgf), an action that needs a contact the peg does not have does nothing, "
-    "and some runs use up the 80 actions; the thesis reports all states correctly identified",
-}
+}  # the c4.5-sequence and c4.5-order-perception-plan entries follow the sensitivity table
 claims.record("c4.5-t4.13", derived, why=WHY45,
               note="signs of the partial derivatives of the printed r0-r6 inside the hole; "
               "disagreements with the printed table: " + "; ".join(
@@ -350,26 +351,12 @@ replica.figures.save(plotting.table_figure(plan_tab.set_index("state"), fmt="{}"
                      "fig4.35")
 search = ch45.sequence_search(task)
 replica.figures.save(search.drop(columns="result"), "ch4.5-sequences")
-ok = search[search.success]
-best = ok.iloc[(ok.loop_repeats - 6).abs().argsort()].iloc[0]
+best = ch45.example_run(search)  # the inserting run whose loop count is nearest the thesis's 6
 res = best.result
-fig, ax = plt.subplots(figsize=(5, 5))
-for k, pose in enumerate(res.poses):
-    c = q.corners(task, pose)
-    ax.fill(c[:, 0], c[:, 1], alpha=0.08 + 0.6 * k / len(res.poses), color="tab:blue", lw=0)
-ax.axhline(0, color="k", lw=0.8)
-ax.fill_between([-3, -task.Wh / 2], -3, 0, color="0.8")
-ax.fill_between([task.Wh / 2, 3], -3, 0, color="0.8")
-ax.set_xlim(-2.5, 2.5)
-ax.set_ylim(-2.5, 3)
-ax.set_aspect("equal")
-ax.set_title(f"alpha0 = {best.alpha:.2f} rad, BackStep {best.backstep_fraction:.2f} of the bound: "
-             f"{best.actions} actions", fontsize=8)
+fig = q.figure_4_36(task, res, n_snapshots=8,
+                    title=f"alpha0 = {best.alpha:.2f} rad, BackStep {best.backstep_fraction:.2f} "
+                    f"of the bound: {best.actions} actions")
 replica.figures.save(fig, "fig4.36")
-claims.record("c4.5-sequence", res.sequence(), why=WHY45,
-              note=f"from (-2, 1, {best.alpha:.2f}) with a BackStep of {best.backstep_fraction:.2f} "
-              f"of Eq. 4.4's bound, the successful run whose loop count is nearest the thesis's "
-              f"6 ({best.loop_repeats} repeats); the sequence depends on the start and the steps")
 print(res.sequence())
 
 # %% [markdown]
@@ -419,32 +406,102 @@ pplan = pd.DataFrame([{"perception state": k, "positional states": ", ".join(q.T
 replica.figures.save(plotting.table_figure(pplan.set_index("perception state"), fmt="{}",
                                            title="perception-based plan (Fig. 4.39)"), "fig4.39")
 comp = ch45.plan_comparison(mode, seed)
-ctab = comp.groupby(["plan", "error"]).agg(success=("success", "mean"),
-                                           actions=("actions", "mean"), runs=("success", "size"))
+ctab = comp.groupby(["plan", "left_of_hole", "error"]).agg(
+    success=("success", "mean"), actions=("actions", "mean"), runs=("success", "size"))
 replica.figures.save(ctab.reset_index(), "ch4.5-plans")
 sensor, som = ch45.perception_map(task, mode, seed)
-from replica.qualitative_plan import perception_observer, simulate
-
-prun = simulate(task, q.Pose(-2.0, 1.0, best.alpha), PERCEPTION_PLAN,
-                perception_observer(task, sensor, som, random_state=seed),
-                backstep=best.backstep_fraction * q.max_backstep(task),
-                initial_left=2 * task.Wh + 0.0123)
-rd = ch45.readings_along(prun, sensor)
-fig, axes = plt.subplots(3, 1, figsize=(7, 5), sharex=True)
-for ax, col in zip(axes, ("fx", "fy", "m")):
-    ax.step(rd.step, rd[col], where="post")
-    ax.set_ylabel(col)
-axes[0].set_title(f"perception-based run: {prun.outcome}, {len(prun.actions)} actions", fontsize=9)
-axes[-1].set_xticks(rd.step, rd.perception, fontsize=6, rotation=90)
-fig.tight_layout()
+prun, rd = ch45.perception_run(task, q.Pose(-2.0, 1.0, best.alpha), sensor, som,
+                               backstep=best.backstep_fraction * q.max_backstep(task),
+                               initial_left=2 * task.Wh + 0.0123, random_state=seed)
+fig = qs.figure_4_40(rd, title=f"perception-based run: {prun.outcome}, {len(prun.actions)} "
+                     f"actions; the readings the plan sensed (reactions 2-5 kgf)")
 replica.figures.save(fig, "fig4.40")
-per = comp[comp.plan == "perception"]
-claims.record("c4.5-order-perception-plan", bool(per.success.all()), why=WHY45,
-              note=f"{per.success.mean() * 100:.0f}% of {len(per)} perception-based runs insert the "
-              f"peg (starts x0 in {sorted(set(per.x0))}, tilts {sorted(set(per.alpha0))}, errors "
-              f"{sorted(set(per.error))}); position-based: "
-              f"{comp[comp.plan == 'position'].groupby('error').success.mean().round(2).to_dict()}")
 ctab
+
+# %% [markdown]
+# ### The choices the text leaves open: clearance, the cap on a run, the starts
+#
+# Sect. 4.5 prints no dimension of the task and no bound on a run's length, and its claim is
+# about starts "left of the hole". The replica's clearance (9.1%) and cap (80 actions) are
+# choices; the table runs the c4.5 claims' quantities again for clearances of 1% (Sect. 4.3's,
+# the only one the chapter prints for its 2-D peg), 5%, 9.1% and 15%, and caps of 80, 150
+# and 300 actions, from the starts left of the hole (x0 < -Wh/2). The runs are made once
+# with the largest cap; a run is the same up to any cap, so a smaller cap keeps the runs that
+# finish within it. The claims are judged on the starts left of the hole; the start x0 = 0.2
+# (over the hole) stays in the comparison above as a check. From it the position-based plan
+# fails even without errors: its first move left runs a whole action's travel (8 peg widths)
+# past the hole's edge, and the compliant slide back, limited to the same travel, meets no
+# event before its end, so the simulator leaves the peg where it was.
+
+# %%
+sens = ch45.sensitivity(mode, seed)
+replica.figures.save(sens, "ch4.5-sensitivity")
+here = sens[np.isclose(sens["clearance (%)"], round(100 * ch45.clearance_of(task), 2))]
+top = sens[sens.cap == sens.cap.max()]
+
+
+def cells(mask):
+    """The (clearance, cap) cells of the sensitivity table where ``mask`` holds."""
+    return ", ".join(f"{c:g}%/{k}" for c, k in sens.loc[mask, ["clearance (%)", "cap"]]
+                     .itertuples(index=False)) or "none"
+
+
+def listed(values, fmt="{:g}"):
+    return ", ".join(fmt.format(v) for v in values)
+
+
+inserting = sens.groupby("clearance (%)")["sequence runs inserting (%)"]
+form_runs = int(sens["runs of the thesis's form"].sum())
+WHY45["c4.5-sequence"] = (
+    "Fig. 4.35 is not printed and the sequence depends on the plan read from the text, the "
+    "start and the step sizes: the replica reproduces the loop of backing, rotating and "
+    "touching the right corner, whose count falls with a longer BackStep, then jams on the "
+    f"right wall ([S6,c2,c3]) {best.jams} times before the goal, where the thesis's run jams "
+    "once" + ("; no clearance and no cap of the sensitivity table gives a run of the thesis's "
+              "form, so the repeated jams come from the plan and the model, not from those "
+              "choices" if form_runs == 0 else ""))
+claims.record(
+    "c4.5-sequence", res.sequence(), why=WHY45,
+    note=f"from (-2, 1, {best.alpha:.2f}) with a BackStep of {best.backstep_fraction:.2f} of "
+    f"Eq. 4.4's bound, the inserting run whose loop count is nearest the thesis's 6 "
+    f"({best.loop_repeats} repeats, {best.jams} jams on the right wall, {best.plan_actions} "
+    f"actions); sensitivity (table ch4.5-sensitivity), clearances "
+    f"{listed(top['clearance (%)'])}% and caps {listed(sorted(set(sens.cap)))}: "
+    f"{form_runs} inserting runs have the thesis's form "
+    f"(one jam); the fewest jams of any inserting run are {listed(top['fewest jams'])}, the "
+    f"example's {listed(top['example jams'])} (loops {listed(top['example loops'])}) at those "
+    f"clearances; with caps from {sens.cap.min()} to {sens.cap.max()} the search's runs that "
+    f"insert the peg are {listed(zip(inserting.min(), inserting.max()), '{0[0]:.0f}-{0[1]:.0f}%')}"
+    " at those clearances")
+left = comp[comp.left_of_hole]
+per = left[left.plan == "perception"]
+other = comp[~comp.left_of_hole]
+pos_left = left[left.plan == "position"].groupby("error").success.mean().round(2).to_dict()
+check_per = other[other.plan == "perception"].success.mean() * 100
+check_pos = other[(other.plan == "position") & (other.error == 0)].success.mean() * 100
+WHY45["c4.5-order-perception-plan"] = (
+    "driven by SOM-identified states only, the plan inserts the peg from most but not all "
+    "starts: the map misreads some states (the Table 4.15 map misreads about "
+    f"{100 - t415_2['accuracy'].accuracy.mean():.0f}% of its test readings at reactions 2-5 "
+    "kgf), an action that needs a contact the peg does not have does nothing, and a run may "
+    f"use up its actions (with caps {listed(here.cap)} the share of inserting runs is "
+    f"{listed(here['perception (%)'], '{:.0f}%')}); the thesis reports all states correctly "
+    "identified")
+claims.record(
+    "c4.5-order-perception-plan", bool(per.success.all()),
+    why=None if per.success.all() else WHY45,
+    note=f"{per.success.mean() * 100:.0f}% of {len(per)} perception-based runs from starts left "
+    f"of the hole (x0 in {sorted(set(per.x0))} < -Wh/2 = {-task.Wh / 2:.2f}, tilts "
+    f"{sorted(set(per.alpha0))}, errors {sorted(set(per.error))}) insert the peg within "
+    f"{ch45.MAX_ACTIONS} actions; position-based: {pos_left}; check, starts over the hole "
+    f"(x0 in {sorted(set(other.x0))}): perception-based {check_per:.0f}%, position-based "
+    f"without error {check_pos:.0f}%; sensitivity (table ch4.5-sensitivity): perception-based "
+    f"{listed(here['perception (%)'], '{:.0f}%')} with caps {listed(here.cap)} at "
+    f"{here['clearance (%)'].iloc[0]:g}% clearance; the claim holds in "
+    f"{cells(sens['perception claim'])} of {len(sens)} (clearance/cap) cells; with the "
+    "largest cap "
+    f"{listed(zip(top['clearance (%)'], top['perception (%)']), '{0[0]:g}%: {0[1]:.0f}%')}")
+sens.round(2)
 
 # %% [markdown]
 # ## What the replica finds
@@ -475,12 +532,16 @@ ctab
 # y); Eq. 4.4's bound is exactly the smallest distance from the peg's corner to the hole
 # corner over the two-contact states. The plan read from the text inserts the peg from a
 # start like the thesis's through the loop ([S5,c1,c2] [S5,c2] [S5,c1]) repeated while the
-# tilt falls, then jams on the right wall and backs off until it enters. With position errors
-# of 0.01 or more the position-based plan fails from every start tested, because contacts
-# computed from wrong positions send it the wrong motions; driven by the force sensor's SOM
-# it succeeds from most starts. Table 4.15 deviates: with reactions drawn down to 0 kgf the
-# states overlap in the readings themselves and the map identifies about 70% of them
-# (thesis 98%); with reactions of at least 2 kgf about 90%.
+# tilt falls, then jams on the right wall and backs off until it enters; it jams more than
+# once, where the thesis's run jams once, and no choice the text leaves open changes that:
+# at none of the clearances tried from 1% to 15% and no cap up to 300 actions does a run of
+# the search jam only once (table ch4.5-sensitivity). With position errors of 0.01 or more
+# the position-based plan fails from every start tested, because contacts computed from
+# wrong positions send it the wrong motions; driven by the force sensor's SOM it succeeds
+# from most starts left of the hole, and how many hangs on the clearance and the cap (the
+# same table). Table 4.15 deviates: with reactions drawn down to 0 kgf the states overlap in
+# the readings themselves and the map identifies about 70% of them (thesis 98%); with
+# reactions of at least 2 kgf about 90%.
 
 # %%
 ledger = claims.build_ledger(run.out)
@@ -613,7 +674,10 @@ replica.figures.save(plotting.activation_snapshots(
 # Per seed: how many of the eight training offsets own a region on each map, how many samples
 # after the contact the nearest-trajectory classifier needs to tell ±3 mm from a correct
 # insertion, and the share of unknown-state warnings (Eq. 4.3, 22×15 map) for new insertions at
-# trained offsets and with an error along OX, a type absent from training.
+# trained offsets and with errors of -2 and +2 mm along OX, a type absent from training. The
+# thesis's claim is about an error along OX in general ("this type of error will give a very
+# different input pattern from those caused by other errors", Sect. 4.4.4), so it is judged
+# on both signs.
 
 # %%
 per = pr["per_seed"]
@@ -634,12 +698,30 @@ claims.record("c4.4-order-early-detection", bool(np.all(tell <= 5)), why=WHY44,
               note=f"samples after contact to tell +3 / -3 mm from 0 (worst test run, 22x15 "
               f"map) per seed: {tell[:, 0].tolist()} / {tell[:, 1].tolist()}; 55 samples "
               f"span {fms.CLAMPS['pallet'].window_s:.2f} s ({pal['sample_period'] * 1e3:.0f} ms each)")
-unk = (per["unknown OX -2 (%)"] > 50) & (per["unknown trained (%)"] < 5)
+unk = ((per["unknown OX -2 (%)"] > 50) & (per["unknown OX +2 (%)"] > 50)
+       & (per["unknown trained (%)"] < 5))
+u0 = pal["unknown"].set_index("condition")
+trained = ch4_fms.UNKNOWN_CONDITIONS[0][0]
+if not unk.all():
+    WHY44["c4.4-order-unknown-state"] = (
+        "OX -2 mm lowers the flange onto the pallet's plate, 1 mm under it, which takes the "
+        f"weight: in contact Fx reads {u0.loc['OX -2 mm', 'Fx in contact (N)']:.1f} N against "
+        f"{u0.loc[trained, 'Fx in contact (N)']:.1f} N for the trained offsets, and the samples "
+        f"lie {u0.loc['OX -2 mm', 'distance / mu (median)']:.1f} times mu (median) from their "
+        "winners; "
+        "OX +2 mm lifts the flange clear of the plate, and the claws' teeth and the seat, "
+        "prisms along OX longer than the flange is thick, meet it as before: Fx "
+        f"{u0.loc['OX +2 mm', 'Fx in contact (N)']:.1f} N, the samples "
+        f"{u0.loc['OX +2 mm', 'distance / mu (median)']:.2f} times mu (median; largest "
+        f"{u0.loc['OX +2 mm', 'distance / mu (max)']:.2f}) from their winners, as close as the "
+        f"trained offsets' {u0.loc[trained, 'distance / mu (median)']:.2f}: the model's clamp "
+        "does not see a rise, where the thesis expects every OX error to change the pattern "
+        f"(first seed, {int(u0.loc['OX +2 mm', 'runs'])} runs per condition)")
 claims.record("c4.4-order-unknown-state", bool(unk.all()), why=WHY44,
               note=f"unknown share OX -2 mm {per['unknown OX -2 (%)'].round(1).tolist()}%, "
-              f"trained offsets {per['unknown trained (%)'].round(1).tolist()}% per seed "
-              f"(mu = {pal['mu']:.3f}, 99th percentile of training distances); OX +2 mm "
-              "lifts the flange clear of the plate and goes unnoticed")
+              f"OX +2 mm {per['unknown OX +2 (%)'].round(1).tolist()}%, trained offsets "
+              f"{per['unknown trained (%)'].round(1).tolist()}% per seed (mu = {pal['mu']:.3f}, "
+              "99th percentile of training distances; judged on both signs of the OX error)")
 per
 
 # %% [markdown]

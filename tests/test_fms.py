@@ -129,3 +129,31 @@ def test_stays_true_counts_from_the_last_wrong_answer():
     assert st(np.array([True, True])) == 1.0
     assert st(np.array([False, True, False, True, True])) == 4.0
     assert math.isnan(st(np.array([True, False])))
+
+
+def test_unknown_state_table_measures_distances_against_mu():
+    from types import SimpleNamespace
+
+    from replica.som import SOM
+
+    rng = np.random.default_rng(0)
+    X = fms.unit_length(np.tile([0.0, 0.0, -1.0, 0.0, 0.0, 0.0], (60, 1))
+                        + 0.05 * rng.standard_normal((60, 6)))
+    som = SOM(3, 3, random_state=0).fit(X)
+
+    def run(wrench):
+        w = np.vstack([np.tile([-25.0, 0, 0, 0, 0, 0], (2, 1)), wrench])
+        return SimpleNamespace(features=fms.unit_length(w), wrench=w, contact_index=2,
+                               release_index=len(w), seated=True)
+
+    alike = run(np.tile([0.0, 0.0, -20.0, 0.0, 0.0, 0.0], (5, 1)))
+    apart = run(np.tile([16.0, 0.0, -20.0, 0.0, 0.0, 0.0], (5, 1)))  # pushed up along OX
+    mu, table = ch4_fms.unknown_state_table(som, {"X": X}, {"alike": ([alike], True),
+                                                             "apart": ([apart], False)}, 0.99)
+    t = table.set_index("condition")
+    _, d = som.winner_distances(X)
+    assert mu == pytest.approx(np.quantile(d, 0.99))
+    assert t.loc["alike", "unknown (%)"] == 0 and t.loc["apart", "unknown (%)"] == 100
+    assert t.loc["alike", "distance / mu (max)"] <= 1 < t.loc["apart", "distance / mu (median)"]
+    assert t.loc["apart", "Fx in contact (N)"] == 16.0  # the samples from contact to release
+    assert t.loc["alike", "Fz in contact (N)"] == -20.0 and t.loc["alike", "samples"] == 5

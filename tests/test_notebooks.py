@@ -16,12 +16,13 @@ BOOK = chapters(PROJECT)
 #: Artifacts each notebook must write (thesis ids).
 ARTIFACTS = {"ch03": ["fig3.2.png", "fig3.3.png", "tab3.1.csv", "tab3.1.png", "sonar.csv",
                       "tab3.2.csv"] + [f"fig3.{k}.png" for k in range(5, 18)]
-             + ["ch3.5-conditions.csv", "ch3.5-automata.csv"],
+             + ["ch3.5-conditions.csv", "ch3.5-automata.csv", "ch3.2-schedule-sensitivity.csv"],
              "ch04": [f"fig4.{k}.png" for k in (1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 14, 15, 16)]
              + [f"fig4.{k}.png" for k in range(23, 31)]
              + [f"fig4.{k}.png" for k in range(31, 41)]
              + [f"tab4.{k}.csv" for k in range(1, 16)] + ["ch4.3-rates.csv", "ch4.5-plans.csv"]
-             + ["ch4.4-detection.csv", "ch4.4-unknown.csv", "ch4.4-seeds.csv"],
+             + ["ch4.4-detection.csv", "ch4.4-unknown.csv", "ch4.4-seeds.csv",
+                "ch4.5-sensitivity.csv"],
              "ch05": ["eq5.1.csv", "fig5.5.png", "fig5.6.png", "fig5.7.png", "figA.1.png",
                       "ch5.2-correlations.csv", "ch5.3-capture.csv", "ch5.3-capture.png"]}
 

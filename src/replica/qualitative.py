@@ -158,7 +158,8 @@ __all__ = ["CONSTRAINTS", "CONTACTS", "REGIONS", "INITIAL_REGIONS", "VARIABLES",
            "table_4_13", "table_4_13_disagreements", "max_backstep", "check_backstep",
            "backstep_margin", "Motion", "Transition", "motions", "first_transition",
            "sample_poses", "default_alphas", "state_graph", "draw_state_graph", "region_map",
-           "figure_4_31", "figure_4_32", "figure_4_33", "figure_4_34"]
+           "figure_4_31", "figure_4_32", "figure_4_33", "figure_4_34", "snapshot_steps",
+           "figure_4_36"]
 
 
 def _positive(value, name: str) -> float:
@@ -1317,5 +1318,87 @@ def figure_4_34(graph=None):
     n_sing = sum(d["singular"] for *_, d in graph.edges(data=True))
     ax.set_title(f"Fig. 4.34: state space diagram, generated ({graph.number_of_nodes()} states, "
                  f"{graph.number_of_edges()} transitions, {n_sing} singular in red)")
+    fig.tight_layout()
+    return fig
+
+
+def snapshot_steps(states, n: int = 8) -> list[int]:
+    """The steps of a run drawn in Fig. 4.36: the start, the first contact, the first step in
+    each region the run enters and the end, then the middle of the longest gap between
+    chosen steps until there are ``n`` (if the key steps are more than ``n``, the one nearest
+    its predecessor is dropped until ``n`` are left; start and end always stay)."""
+    states = list(states)
+    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+        raise ValueError(f"n must be an int >= 2, got {n!r}")
+    if not states:
+        raise ValueError("states is empty")
+    last = len(states) - 1
+    keys, seen = {0, last}, set()
+    touched = False
+    for k, name in enumerate(states):
+        reg, cts = parse_state(name)
+        if reg not in seen:
+            seen.add(reg)
+            keys.add(k)
+        if cts and not touched:
+            touched = True
+            keys.add(k)
+    steps = sorted(keys)
+    while len(steps) > min(n, last + 1):
+        gaps = [steps[i] - steps[i - 1] for i in range(1, len(steps) - 1)]
+        del steps[1 + int(np.argmin(gaps))]
+    while len(steps) < min(n, last + 1):
+        gaps = np.diff(steps)
+        i = int(np.argmax(gaps))
+        steps.insert(i + 1, int(steps[i] + gaps[i] // 2))
+    return steps
+
+
+def figure_4_36(task: QualitativeTask, result, n_snapshots: int = 8, ncols: int = 4,
+                title: str | None = None):
+    """Fig. 4.36: a simulation without uncertainty guided by the qualitative plan, as
+    ``n_snapshots`` labelled snapshots of the peg along the run (``result``: a
+    :class:`replica.qualitative_plan.SimulationResult`, or anything with ``poses`` and
+    ``states``; steps from :func:`snapshot_steps`). Each panel shows the peg at one step, the
+    path of its lower-left corner so far (grey) and is titled with the step and the state;
+    all panels share the same axes."""
+    import matplotlib.pyplot as plt
+
+    _check_task(task)
+    poses, states = list(result.poses), list(result.states)
+    if not poses or len(poses) != len(states):
+        raise ValueError(f"result needs one state per pose, got {len(poses)} poses and "
+                         f"{len(states)} states")
+    steps = snapshot_steps(states, n_snapshots)
+    ncols = max(1, min(int(ncols), len(steps)))
+    nrows = -(-len(steps) // ncols)
+    P = np.concatenate([corners(task, p) for p in poses])
+    pad = 0.3 * task.Wp
+    xlim = (min(P[:, 0].min(), -0.5 * task.Wh) - pad, max(P[:, 0].max(), 0.5 * task.Wh) + pad)
+    ylim = (min(P[:, 1].min(), -0.5 * task.Wp) - pad, P[:, 1].max() + pad)
+    width = xlim[1] - xlim[0]
+    height = ylim[1] - ylim[0]
+    panel = 2.3
+    fig, axes = plt.subplots(nrows, ncols, figsize=(panel * ncols,
+                                                     (panel * height / width + 0.45) * nrows),
+                             squeeze=False, sharex=True, sharey=True)
+    LL = np.array([[p.x, p.y] for p in poses])
+    for ax, k in zip(axes.flat, steps):
+        _draw_hole(ax, task, xlim, ylim)
+        ax.plot(LL[:k + 1, 0], LL[:k + 1, 1], color="0.55", lw=0.8, zorder=1)
+        _draw_peg(ax, task, poses[k])
+        ax.plot(*LL[k], "o", color="#08519c", ms=3, zorder=3)
+        ax.text(0.03, 0.97, f"α = {math.degrees(poses[k].alpha):.1f}°", transform=ax.transAxes,
+                ha="left", va="top", fontsize=7)
+        ax.set_title(f"step {k}: {states[k]}", fontsize=8)
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+    for ax in list(axes.flat)[len(steps):]:
+        ax.axis("off")
+    if title:
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig

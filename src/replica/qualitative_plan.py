@@ -214,19 +214,31 @@ def position_observer(task, sensing_error: float = 0.0, random_state=None):
     return observe
 
 
-def perception_observer(task, sensor, som, random_state=None, min_reaction: float = 2.0):
+def perception_observer(task, sensor, som, random_state=None, min_reaction: float = 2.0,
+                        log: list | None = None):
     """The perception-based controller's view: the SOM's label of a force/torque reading of
-    the true contact state (reactions uniform in [min_reaction, sensor.max_reaction])."""
+    the true contact state (reactions uniform in [min_reaction, sensor.max_reaction]).
+
+    With a list ``log``, every observation appends a dict of what was sensed: the ``pose``,
+    the positional ``state``, the true perception state ``true``, the reading ``fx``, ``fy``,
+    ``m`` and the map's ``answer`` (Fig. 4.40); the random draws are the same with or
+    without it."""
     from . import qualitative_sensor as qs
 
     rng = check_random_state(random_state)
 
     def observe(pose):
-        true = qs.perception_state(q.state(task, pose))
+        st = q.state(task, pose)
+        true = qs.perception_state(st)
         n = qs.N_CONTACTS[true]
         mags = rng.uniform(min_reaction, sensor.max_reaction, n) if n else None
         reading = qs.wrench(sensor, true, pose.alpha, mags, BL=(pose.x, pose.y))
-        return som.classify(np.asarray(reading)[None, :])[0]
+        answer = som.classify(np.asarray(reading)[None, :])[0]
+        if log is not None:
+            fx, fy, m = (float(v) for v in reading)
+            log.append({"pose": pose, "state": st, "true": true, "fx": fx, "fy": fy, "m": m,
+                        "answer": answer})
+        return answer
 
     return observe
 

@@ -120,7 +120,7 @@ THESIS_TABLE_4_15 = {
 __all__ = ["PERCEPTION_STATES", "POSITIONAL_STATES", "CONTACT_STATES", "DESCRIPTIONS",
            "N_CONTACTS", "THESIS_TABLE_4_15", "ForceSensor", "table_4_14", "thesis_table_4_15",
            "perception_state", "tilt_range", "wrench", "sample_configurations", "sample",
-           "train_som", "confusion", "figure_4_37", "figure_4_38"]
+           "train_som", "confusion", "figure_4_37", "figure_4_38", "figure_4_40"]
 
 
 def _finite(v) -> bool:
@@ -573,5 +573,68 @@ def figure_4_38(som: SOM, title: str | None = "Trained and labelled 10×10 netwo
     ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     if title:
         ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def figure_4_40(readings, title: str | None = None):
+    """Fig. 4.40: the force measurements of a sensor-based simulation, one reading per
+    observation of the plan (``readings`` of
+    :func:`replica.experiments.ch4_planner.perception_run`: columns ``fx``, ``fy``, ``m``,
+    ``true``, ``answer``), each point coloured by the map's answer, misread ones ringed in black
+    on a red band; below, the true perception state and the map's answer of every
+    observation as two strips of colours (white: the winner unit has no label)."""
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch, Rectangle
+
+    need = {"fx", "fy", "m", "true", "answer"}
+    if not need <= set(getattr(readings, "columns", ())):
+        raise ValueError(f"readings must be a DataFrame with columns {sorted(need)}, got "
+                         f"{list(getattr(readings, 'columns', []))}")
+    n = len(readings)
+    if n == 0:
+        raise ValueError("readings is empty: the run made no observation")
+    x = np.arange(n)
+    answer = [None if a is None or a != a else str(a) for a in readings["answer"]]
+    true = [str(t) for t in readings["true"]]
+    colour = [STATE_COLOURS.get(a, "white") if a is not None else "white" for a in answer]
+    wrong = np.array([a != t for a, t in zip(answer, true)])
+    fig, axes = plt.subplots(4, 1, figsize=(8.0, 6.4), sharex=True,
+                             gridspec_kw={"height_ratios": [1, 1, 1, 0.45]})
+    units = {"fx": "fx (kgf)", "fy": "fy (kgf)", "m": "m (kgf·w)"}
+    for ax, col in zip(axes[:3], ("fx", "fy", "m")):
+        v = readings[col].to_numpy(float)
+        for i in np.flatnonzero(wrong):
+            ax.axvspan(i - 0.5, i + 0.5, color="tab:red", alpha=0.15, lw=0, zorder=0)
+        ax.plot(x, v, color="0.75", lw=0.7, zorder=1)
+        ax.scatter(x, v, c=colour, s=16, edgecolors="0.35", linewidths=0.4, zorder=2)
+        ax.scatter(x[wrong], v[wrong], s=70, facecolors="none", edgecolors="k",
+                   linewidths=1.0, zorder=3)
+        ax.axhline(0, color="0.85", lw=0.6, zorder=0)
+        ax.set_ylabel(units[col])
+    strip = axes[3]
+    for i in range(n):
+        strip.add_patch(Rectangle((i - 0.5, 0.05), 1, 0.9,
+                                  fc=STATE_COLOURS.get(true[i], "white"), ec="none"))
+        strip.add_patch(Rectangle((i - 0.5, 1.05), 1, 0.9, fc=colour[i],
+                                  ec="k" if wrong[i] else "none", lw=0.8))
+    strip.set_ylim(0, 2)
+    strip.set_yticks([0.5, 1.5], ["true state", "map says"], fontsize=8)
+    strip.tick_params(axis="y", length=0)
+    strip.set_xlim(-0.5, n - 0.5)
+    strip.set_xlabel("observation of the plan (one per action or wait)")
+    present = [s for s in PERCEPTION_STATES if s in set(true) | set(answer)]
+    handles = [Patch(facecolor=STATE_COLOURS[s], edgecolor="0.35", label=s) for s in present]
+    if any(a is None for a in answer):
+        handles.append(Patch(facecolor="white", edgecolor="0.35", label="no label"))
+    handles.append(Line2D([], [], marker="o", ls="", mfc="none", mec="k", ms=8,
+                          label=f"misread ({int(wrong.sum())} of {n})"))
+    axes[0].legend(handles=handles, fontsize=7, ncol=len(handles), loc="lower left",
+                   bbox_to_anchor=(0.0, 1.02), frameon=False, handletextpad=0.4,
+                   columnspacing=0.9, title="colour: the map's answer", title_fontsize=7,
+                   alignment="left")
+    if title:
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig

@@ -241,21 +241,34 @@ def unknown_state_table(som: SOM, train: dict, extra: dict,
     """Eq. 4.3: ``mu`` is the ``quantile`` of the training samples' distances to their winners;
     per condition, the share of samples between contact and release whose winner lies farther
     than ``mu`` (an unknown-state warning). ``extra`` maps a condition name to
-    ``(runs, in_training_kind)``."""
+    ``(runs, in_training_kind)``.
+
+    Beside the share, what decides it: the median and the largest of those samples' winner
+    distances as multiples of ``mu`` (a warning is a ratio above 1), and the mean of the raw
+    signals ``Fx`` (N, the up-down axis, where the weight reads) and ``Fz`` (N, the approach
+    axis) over the same samples."""
     _, dist = som.winner_distances(train["X"])
     mu = float(np.quantile(dist, quantile))
     rows = []
     for name, (runs, known) in extra.items():
-        flags = []
+        flags, ratios, wrenches = [], [], []
         for r in runs:
             c = r.contact_index if r.contact_index is not None else r.release_index
             x = r.features[c:r.release_index]
             if len(x):
                 flags.append(som.unknown_state(x, mu))
+                ratios.append(som.winner_distances(x)[1] / mu)
+                wrenches.append(r.wrench[c:r.release_index])
         f = np.concatenate(flags) if flags else np.array([], bool)
+        ratio = np.concatenate(ratios) if ratios else np.array([])
+        w = np.vstack(wrenches) if wrenches else np.full((1, 6), np.nan)
         seated = np.mean([r.seated for r in runs])
         rows.append({"condition": name, "error type in training": known, "runs": len(runs),
                      "samples": len(f), "unknown (%)": 100.0 * f.mean() if len(f) else np.nan,
+                     "distance / mu (median)": float(np.median(ratio)) if len(ratio) else np.nan,
+                     "distance / mu (max)": float(ratio.max()) if len(ratio) else np.nan,
+                     "Fx in contact (N)": float(np.mean(w[:, 0])),
+                     "Fz in contact (N)": float(np.mean(w[:, 2])),
                      "seated (%)": 100.0 * seated})
     return mu, pd.DataFrame(rows)
 
@@ -344,7 +357,8 @@ def pallet(mode: str, seed: int, progress: bool = False) -> dict:
 def pallet_runs(mode: str, seed: int, progress: bool = True) -> dict:
     """:func:`pallet` over the mode's seeds: one row per seed with the claims' quantities
     (offsets owning a region on each map, samples to tell +-3 mm from a correct insertion,
-    unknown-state shares), and the first seed's full result."""
+    unknown-state shares of the trained offsets and of OX -2 and +2 mm, with the median winner
+    distance over ``mu`` of the latter two), and the first seed's full result."""
     seeds = [seed + k for k in range(scale(mode).n_seeds)]
     rows, first = [], None
     for s in tqdm(seeds, desc="Sect. 4.4 pallet", disable=not progress):
@@ -362,6 +376,9 @@ def pallet_runs(mode: str, seed: int, progress: bool = True) -> dict:
             "tell -3 (max)": d.loc["-3", "samples to tell from correct (max)"],
             "unknown trained (%)": u.loc[UNKNOWN_CONDITIONS[0][0], "unknown (%)"],
             "unknown OX -2 (%)": u.loc["OX -2 mm", "unknown (%)"],
+            "unknown OX +2 (%)": u.loc["OX +2 mm", "unknown (%)"],
+            "distance / mu OX -2 (median)": u.loc["OX -2 mm", "distance / mu (median)"],
+            "distance / mu OX +2 (median)": u.loc["OX +2 mm", "distance / mu (median)"],
         })
     return {"per_seed": pd.DataFrame(rows), "first": first, "seeds": seeds,
             "n_offsets": len(fms.CLAMPS["pallet"].offsets_mm)}
