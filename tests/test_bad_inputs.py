@@ -9,8 +9,10 @@ import pytest
 from replica import qlearning
 from replica._validation import check_random_state, check_seed_key
 from replica.agent import LocationRegions, QLearner, SOMFeatures
+from replica.metrics import rates
 from replica.som import SOM
 from replica.sompak import read_cod, read_dat, write_dat
+from replica.zebra import ControlParams
 
 NAN = float("nan")
 INF = float("inf")
@@ -156,6 +158,45 @@ def _file_bytes(data):
     f = _file("")
     f.write_bytes(data)
     return f
+
+
+def _peg():
+    from replica import peg2d
+    return peg2d, peg2d.PegHole()
+
+
+def _qual():
+    from replica import qualitative
+    return qualitative, qualitative.QualitativeTask()
+
+
+CASES += [
+    ("control float cycles", lambda: ControlParams(sense_cycles=55.0), TypeError,
+     "sense_cycles counts control cycles: it must be an int, got float"),
+    ("control bool cycles", lambda: ControlParams(pause_cycles=True), TypeError,
+     "it must be an int, got bool"),
+    ("control NaN gain", lambda: ControlParams(force_gain=NAN), ValueError,
+     "force_gain must be a finite number"),
+    ("control inf step", lambda: ControlParams(step_length=INF), ValueError,
+     "step_length must be a finite number"),
+    ("peg NaN tilt contacts", lambda: _peg()[0].contacts(_peg()[1], NAN, (0.0, 0.0)),
+     ValueError, "the pose must be finite"),
+    ("peg NaN tilt penetration", lambda: _peg()[0].penetration_area(_peg()[1], NAN, (0, 0)),
+     ValueError, "the pose must be finite"),
+    ("peg NaN corner", lambda: _peg()[0].contacts(_peg()[1], 0.1, (NAN, 0.0)), ValueError,
+     "the pose must be finite"),
+    ("peg corner shape", lambda: _peg()[0].contacts(_peg()[1], 0.1, (0.0, 0.0, 1.0)),
+     ValueError, "BL must be a point"),
+    ("peg tilt text", lambda: _peg()[0].contacts(_peg()[1], "a", (0.0, 0.0)), TypeError,
+     "theta must be one number"),
+    ("region map NaN alpha", lambda: _qual()[0].region_map(_qual()[1], [0.0], [1.0], NAN),
+     ValueError, "alpha must be a finite number"),
+    ("region map NaN X", lambda: _qual()[0].region_map(_qual()[1], [NAN], [1.0], 0.1),
+     ValueError, "X and Y must be finite"),
+    ("rates empty", lambda: rates([], [], ["p1"]), ValueError, "no samples"),
+    ("rates length", lambda: rates(["p1"], ["p1", "p2"], ["p1"]), ValueError,
+     "of one length"),
+]
 
 
 @pytest.mark.parametrize(("call", "exc", "phrase"), [c[1:] for c in CASES],

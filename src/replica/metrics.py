@@ -42,6 +42,11 @@ def rates(y_true, y_pred, states, unknown: str = UNKNOWN) -> dict:
     rates')."""
     y_true = np.asarray(y_true, dtype=object)
     y_pred = np.asarray(y_pred, dtype=object)
+    if y_true.ndim != 1 or y_true.shape != y_pred.shape:
+        raise ValueError(f"y_true and y_pred must be 1-D and of one length, got shapes "
+                         f"{y_true.shape} and {y_pred.shape}")
+    if len(y_true) == 0:
+        raise ValueError("no samples: rates of an empty set are undefined")
     unk = pd.isna(y_pred) | ~np.isin(y_pred, list(states)) | (y_pred == unknown)
     right = (y_pred == y_true) & ~unk
     n = len(y_true)

@@ -239,6 +239,20 @@ def _cross(a, b):
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
+def _check_pose(theta, BL) -> tuple[float, np.ndarray]:
+    """One pose: a finite tilt (radians) and a finite bottom-left corner (2,)."""
+    try:
+        t = float(theta)
+    except (TypeError, ValueError):
+        raise TypeError(f"theta must be one number (radians), got {theta!r}") from None
+    p = np.asarray(BL, dtype=float)
+    if p.size != 2:
+        raise ValueError(f"BL must be a point (x, y), got shape {p.shape}")
+    if not (np.isfinite(t) and np.all(np.isfinite(p))):
+        raise ValueError(f"the pose must be finite, got theta={theta!r}, BL={p.tolist()}")
+    return t, p.reshape(2)
+
+
 def peg_corners(task: PegHole, theta, BL) -> np.ndarray:
     """Corners ``BL, BR, TR, TL`` of the peg at tilt ``theta`` (radians) with bottom-left
     corner ``BL``; shape ``(..., 4, 2)`` for ``theta`` of shape ``(...)``."""
@@ -558,7 +572,8 @@ def contacts(task: PegHole, theta: float, BL, tol: float = 1e-9) -> list[tuple[s
     :func:`penetration_area`.
     """
     _check_task(task)
-    C = peg_corners(task, float(theta), np.asarray(BL, dtype=float).reshape(2))
+    theta, BL = _check_pose(theta, BL)
+    C = peg_corners(task, theta, BL)
     eps = tol * max(task.width, task.height)
     half = task.hole_width / 2
     found = set()
@@ -607,7 +622,8 @@ def _area(poly):
 def penetration_area(task: PegHole, theta: float, BL) -> float:
     """Area of the peg inside the material ``{y < 0, |x| > W/2}`` (0 for a valid pose)."""
     _check_task(task)
-    C = [np.array(p) for p in peg_corners(task, float(theta), np.asarray(BL, float).reshape(2))]
+    theta, BL = _check_pose(theta, BL)
+    C = [np.array(p) for p in peg_corners(task, theta, BL)]
     half = task.hole_width / 2
 
     def cut_y(a, b):  # with y = 0

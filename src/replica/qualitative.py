@@ -1080,6 +1080,10 @@ def region_map(task: QualitativeTask, X, Y, alpha: float) -> np.ndarray:
     the peg would penetrate the material (arrays of any matching shape; Fig. 4.33)."""
     _check_task(task)
     X, Y = np.broadcast_arrays(np.asarray(X, float), np.asarray(Y, float))
+    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(Y))):
+        raise ValueError("X and Y must be finite")
+    if not (isinstance(alpha, int | float | np.floating) and math.isfinite(alpha)):
+        raise ValueError(f"alpha must be a finite number (radians), got {alpha!r}")
     ca, sa, ta = _trig(alpha)
     hw = 0.5 * task.Wh
     r0, r1, r2, r3, r4, r5, r6 = _values(task, X, Y, ca, ta)

@@ -27,7 +27,8 @@ immediate touch a false alarm). The location estimate accumulates the commanded 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from numbers import Integral, Real
 
 import mujoco
 import numpy as np
@@ -83,6 +84,16 @@ class ControlParams:
     rest_speed: float = 2e-5              # m/s: the tool counts as at rest below this speed
 
     def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.type in ("int", int):
+                if isinstance(v, bool) or not isinstance(v, Integral):
+                    raise TypeError(f"ControlParams.{f.name} counts control cycles: it must be "
+                                    f"an int, got {type(v).__name__} {v!r}")
+            elif f.type in ("float", float):
+                if isinstance(v, bool) or not isinstance(v, Real) or not math.isfinite(v):
+                    raise ValueError(f"ControlParams.{f.name} must be a finite number, got "
+                                     f"{v!r}")
         if not self.force_setpoint < self.contact_gained < self.contact_lost < 0:
             raise ValueError("thresholds must satisfy force_setpoint < contact_gained < "
                              "contact_lost < 0")
