@@ -173,7 +173,8 @@ def _git_commit() -> str:
 
 def _versions() -> dict:
     out = {"python": platform.python_version()}
-    for pkg in ("replica", "numpy", "scipy", "numba", "pandas", "matplotlib"):
+    for pkg in ("replica", "numpy", "scipy", "numba", "pandas", "matplotlib", "scikit-learn",
+                "mujoco", "gymnasium"):
         try:
             out[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:
