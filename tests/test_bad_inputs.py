@@ -199,6 +199,43 @@ CASES += [
 ]
 
 
+def _many_symbols(n):
+    from replica.gridworld import SensorMapping
+    g = (np.arange(25).reshape(5, 5) % n).astype(int)
+    g[2, 2] = -1
+    return SensorMapping("many", g, tuple("ABCDEFGHIJKL"[:n]))
+
+
+def _scene(**kw):
+    from replica.zebra import Scene
+    return Scene(**kw)
+
+
+CASES += [
+    ("best fixed policy 8 symbols",
+     lambda: __import__("replica.gridworld", fromlist=["x"]).best_fixed_policy(
+         _many_symbols(8)), ValueError, "limited to 7 symbols"),
+    ("best fixed policy max_steps", lambda: __import__("replica.gridworld", fromlist=["x"])
+     .best_fixed_policy(_many_symbols(2), max_steps=0), ValueError, "max_steps must be"),
+    ("scene NaN timestep", lambda: _scene(timestep=NAN), ValueError,
+     "Scene.timestep must be a finite number"),
+    ("scene NaN control rate", lambda: _scene(control_hz=NAN), ValueError,
+     "Scene.control_hz must be a finite number"),
+    ("scene NaN hole yaw", lambda: _scene(hole_yaw_deg=NAN), ValueError,
+     "Scene.hole_yaw_deg must be a finite number"),
+    ("scene NaN contact time constant", lambda: _scene(contact_timeconst=NAN), ValueError,
+     "Scene.contact_timeconst must be a finite number"),
+    ("scene short hole_xy", lambda: _scene(hole_xy=(0.36,)), ValueError,
+     "hole_xy must be two finite numbers"),
+    ("scene inf peg size", lambda: _scene(peg_size=INF), ValueError,
+     "peg_size must be a finite number or None"),
+    ("SOM label NaN", lambda: SOM(2, 1).set_codebook([[0.0], [1.0]]).label(
+        [[0.0], [1.0]], [0.0, NAN]), ValueError, "NaN or infinite labels"),
+    ("SOM label None", lambda: SOM(2, 1).set_codebook([[0.0], [1.0]]).label(
+        [[0.0], [1.0]], np.array(["a", None], dtype=object)), ValueError, "missing labels"),
+]
+
+
 @pytest.mark.parametrize(("call", "exc", "phrase"), [c[1:] for c in CASES],
                          ids=[c[0] for c in CASES])
 def test_bad_input_gives_a_clear_error(call, exc, phrase):

@@ -306,5 +306,16 @@ def best_fixed_policy(mapping: SensorMapping, max_steps: int = 100) -> tuple[np.
     ``max_steps``: the best an agent reacting to the current symbol alone can do without
     randomness.
     """
+    if mapping.n_symbols > MAX_EXHAUSTIVE_SYMBOLS:
+        raise ValueError(f"an exhaustive search over {mapping.n_symbols} symbols would try "
+                         f"8**{mapping.n_symbols} policies; it is limited to "
+                         f"{MAX_EXHAUSTIVE_SYMBOLS} symbols (8**{MAX_EXHAUSTIVE_SYMBOLS} = "
+                         f"{8 ** MAX_EXHAUSTIVE_SYMBOLS:,} policies)")
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+        raise ValueError(f"max_steps must be a positive int, got {max_steps!r}")
     policy, mean = _best_fixed_policy(mapping.grid, mapping.n_symbols, max_steps)
     return policy, float(mean)
+
+
+#: the largest symbol count :func:`best_fixed_policy` searches exhaustively (about a minute)
+MAX_EXHAUSTIVE_SYMBOLS = 7

@@ -451,6 +451,11 @@ class SOM(ClassNamePrefixFeaturesOutMixin, TransformerMixin, ClusterMixin, BaseE
         y = np.asarray(y)
         if y.ndim != 1 or len(y) != len(X):
             raise ValueError(f"y must be 1-D with {len(X)} entries, got shape {y.shape}")
+        if y.dtype.kind == "f" and not np.all(np.isfinite(y)):
+            raise ValueError("y contains NaN or infinite labels")
+        if y.dtype.kind == "O" and any(v is None or (isinstance(v, float) and v != v)
+                                       for v in y):
+            raise ValueError("y contains missing labels (None or NaN)")
         classes, yi = np.unique(y, return_inverse=True)
         w = self.winners(X)
         hits = np.zeros((self.n_units, len(classes)), dtype=np.int64)

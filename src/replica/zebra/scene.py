@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field, replace
+from numbers import Real
 from pathlib import Path
 
 import mujoco
@@ -174,6 +175,23 @@ class Scene:
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
+        for name in ("hole_yaw_deg", "hole_depth", "surface_z", "friction", "timestep",
+                     "control_hz", "contact_timeconst", "edge_break", "grasp_stiffness"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, Real) or not math.isfinite(v):
+                raise ValueError(f"Scene.{name} must be a finite number, got {v!r}")
+        for name in ("peg_size", "hole_size"):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, Real)
+                                  or not math.isfinite(v)):
+                raise ValueError(f"Scene.{name} must be a finite number or None, got {v!r}")
+        try:
+            xy = np.asarray(self.hole_xy, dtype=float)
+        except (TypeError, ValueError):
+            xy = np.empty(0)
+        if xy.shape != (2,) or not np.all(np.isfinite(xy)):
+            raise ValueError(f"Scene.hole_xy must be two finite numbers (m), got "
+                             f"{self.hole_xy!r}")
         if self.peg not in PEGS:
             raise ValueError(f"unknown peg shape {self.peg!r}; expected one of {sorted(PEGS)}")
         spec = self.spec
