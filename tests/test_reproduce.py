@@ -4,6 +4,7 @@ checks its inputs before it starts."""
 from __future__ import annotations
 
 import json
+import os
 
 import pytest
 
@@ -99,3 +100,19 @@ def test_a_missing_project_root_is_named(tmp_path, monkeypatch, capsys):
     with pytest.raises(SystemExit):
         reproduce.main(["smoke"])
     assert "is not the replica project" in capsys.readouterr().err
+
+
+def test_the_scheduler_address_reaches_the_notebooks_kernel(project, monkeypatch, capsys):
+    with pytest.raises(SystemExit):
+        reproduce.main(["smoke", "--scheduler", "node01:8786"])
+    assert "tcp://host:port" in capsys.readouterr().err
+    monkeypatch.delenv("REPLICA_SCHEDULER", raising=False)
+    monkeypatch.setattr(reproduce, "finish_ledger", lambda mode, root=None: None)
+    monkeypatch.setattr(reproduce, "summary_markdown", lambda ledger: "")
+    _notebook(project, "ch08_demo", '__import__("os").environ["REPLICA_SCHEDULER"]', False)
+    assert reproduce.main(["smoke", "ch08", "--scheduler", "tcp://node01:8786"]) == 0
+    froot = project / "build" / "smoke" / "figures"
+    assert (froot / "ch8" / "tab8.1.csv").read_text() == "value\ntcp://node01:8786\n"
+    assert json.loads((froot / "RUN.json").read_text())["ch08_demo"]["scheduler"] == \
+        "tcp://node01:8786"
+    assert "REPLICA_SCHEDULER" not in os.environ

@@ -3,6 +3,7 @@
 Usage (what ``nox -s reproduce -- [smoke|quick|full] [ch03 ...]`` calls)::
 
     python -m replica.reproduce [smoke|quick|full] [ch03 ch04 ch05] [--seed N]
+                                [--scheduler tcp://host:8786]
 
 The mode defaults to ``full`` and the chapters to every chapter notebook in ``book/``. The
 notebooks' reviewed source is the jupytext percent file ``book/<name>.py``; it is converted in
@@ -12,6 +13,9 @@ memory, executed with the parameters ``mode`` and ``seed``, and the executed cop
 same under ``build/<mode>/``. ``--ledger-only`` runs no notebook: it rebuilds the ledger,
 ``REPRODUCTION.md`` and the README summary from the values the last runs recorded (after a
 change to the evidence tiers or to the report's layout, never to a result).
+``--scheduler tcp://host:8786`` sends chapter 5's task graph to a running Dask cluster (the
+notebooks' kernel gets it as ``$REPLICA_SCHEDULER``); without it the graph runs on a local
+cluster of two worker processes.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from .claims import build_ledger, summary_markdown, update_readme_summary, write_reproduction
+from .experiments import scheduler_address
 from .figures import MODES, figures_root, project_root
 
 __all__ = ["chapters", "run_notebook", "staging_dir", "promote", "log_run", "machine", "main"]
@@ -41,8 +46,11 @@ def chapters(root: Path | None = None) -> dict[str, Path]:
     return out
 
 
-def run_notebook(source: Path, mode: str, seed: int = 0, root: Path | None = None) -> Path:
-    """Execute one notebook source (``.py`` percent or ``.ipynb``); returns the executed copy."""
+def run_notebook(source: Path, mode: str, seed: int = 0, root: Path | None = None,
+                 scheduler: str | None = None) -> Path:
+    """Execute one notebook source (``.py`` percent or ``.ipynb``); returns the executed copy.
+    ``scheduler``: the address of a Dask scheduler, given to the kernel as
+    ``$REPLICA_SCHEDULER`` (None: the kernel inherits this process's)."""
     try:
         import jupytext
         import papermill
@@ -63,9 +71,12 @@ def run_notebook(source: Path, mode: str, seed: int = 0, root: Path | None = Non
     shutil.rmtree(stage, ignore_errors=True)
     stage.mkdir(parents=True)
     staged_nb = stage / out.name
-    saved = {k: os.environ.get(k) for k in ("REPLICA_PROJECT_ROOT", "REPLICA_STAGING_DIR")}
+    saved = {k: os.environ.get(k) for k in ("REPLICA_PROJECT_ROOT", "REPLICA_STAGING_DIR",
+                                            "REPLICA_SCHEDULER")}
     os.environ["REPLICA_PROJECT_ROOT"] = str(root)
     os.environ["REPLICA_STAGING_DIR"] = str(stage / "figures")
+    if scheduler is not None:
+        os.environ["REPLICA_SCHEDULER"] = scheduler_address(scheduler)
     try:
         papermill.execute_notebook(str(src_ipynb), str(staged_nb), parameters={"mode": mode,
                                    "seed": seed}, cwd=str(root), kernel_name="python3",
@@ -140,10 +151,12 @@ def machine() -> dict:
             "platform": platform.platform()}
 
 
-def log_run(froot: Path, notebook: str, mode: str, seed: int, wall_s: float) -> Path:
+def log_run(froot: Path, notebook: str, mode: str, seed: int, wall_s: float,
+            scheduler: str | None = None) -> Path:
     """Add one notebook's run to ``RUN.json`` beside the figures: its wall time, when it
-    finished, the commit and the machine. A log, not a result (it differs run to run); the
-    report's run statement is built from it."""
+    finished, the commit and the machine (and the Dask scheduler its task graph went to, when
+    one was given: the machine is then the one that ran the notebook). A log, not a result (it
+    differs run to run); the report's run statement is built from it."""
     from .figures import _git_commit
 
     path = Path(froot) / "RUN.json"
@@ -151,6 +164,8 @@ def log_run(froot: Path, notebook: str, mode: str, seed: int, wall_s: float) -> 
     log[notebook] = {"mode": mode, "seed": seed, "wall_s": round(wall_s, 1),
                      "finished": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
                      "commit": _git_commit(), "machine": machine()}
+    if scheduler is not None:
+        log[notebook]["scheduler"] = scheduler
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(dict(sorted(log.items())), indent=1) + "\n")
     return path
@@ -179,6 +194,13 @@ def _seed_arg(text: str) -> int:
     return value
 
 
+def _scheduler_arg(text: str) -> str:
+    try:
+        return scheduler_address(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _check_data(parser, root: Path) -> None:
     """The benchmark files chapter 3 reads, found (or fetched) before any notebook starts."""
     from . import datasets
@@ -204,6 +226,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--allow-dirty", action="store_true",
                         help="run full mode on a tree with uncommitted changes to src/ or "
                              "book/ (the manifest then records the commit as +dirty)")
+    parser.add_argument("--scheduler", type=_scheduler_arg, default=None,
+                        metavar="tcp://HOST:PORT",
+                        help="the address of a running Dask scheduler to send chapter 5's "
+                             "task graph to (default: $REPLICA_SCHEDULER if set, else a local "
+                             "cluster of two worker processes)")
     ns = parser.parse_args(argv)
     mode = "full"
     words = list(ns.args)
@@ -234,10 +261,13 @@ def main(argv: list[str] | None = None) -> int:
         _check_data(parser, root)
     for ch in chosen:
         t0 = time.perf_counter()
-        print(f"[reproduce] {ch} ({known[ch].name}) mode={mode} seed={ns.seed}", flush=True)
-        out = run_notebook(known[ch], mode, ns.seed, root)
+        where = f" scheduler={ns.scheduler}" if ns.scheduler else ""
+        print(f"[reproduce] {ch} ({known[ch].name}) mode={mode} seed={ns.seed}{where}",
+              flush=True)
+        out = run_notebook(known[ch], mode, ns.seed, root, scheduler=ns.scheduler)
         wall = time.perf_counter() - t0
-        log_run(figures_root(mode, root), known[ch].stem, mode, ns.seed, wall)
+        log_run(figures_root(mode, root), known[ch].stem, mode, ns.seed, wall,
+                scheduler=ns.scheduler)
         print(f"[reproduce] {ch} done in {wall:.0f} s -> {out.relative_to(root)}", flush=True)
     ledger = finish_ledger(mode, root)
     print(summary_markdown(ledger))

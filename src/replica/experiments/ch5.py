@@ -15,9 +15,10 @@ The pipeline, per peg (cylinder, square, triangle):
    the hole turned 90 degrees, then 500 more learning trials there (Fig. 5.19); random and
    learnt controllers with a long timeout (Figs. 5.20, 5.26, 5.32, 5.35).
 
-:func:`run_all` computes every cached result with two worker processes (the runs are
-independent once their SOM is trained; the long evaluations are split into chunks of trials);
-the figure functions then read the cache (or compute what is missing, serially). Results live
+:func:`run_all` computes every cached result as a Dask task graph, on two local worker
+processes by default or on a cluster given by address (the runs are independent once their SOM
+is trained; the long evaluations are split into chunks of trials); the figure functions then
+read the cache (or compute what is missing, serially). Results live
 under ``build/cache/ch5/<mode>/<source hash>/`` (or ``$REPLICA_CACHE_DIR/ch5/...``), keyed on
 the run's name, the seed and a hash of the sources the simulation and the agent are made of;
 every run checkpoints as it goes and resumes after an interruption with the same result.
@@ -45,13 +46,14 @@ Every function takes ``mode`` (smoke / quick / full) and a ``seed``.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import functools
 import hashlib
 import math
 import os
 import time
 import zlib
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -70,7 +72,7 @@ from ..agent import (
 )
 from ..qlearning import moving_average
 from ..som import SOM, Phase
-from . import pick_scale
+from . import pick_scale, scheduler_address
 
 __all__ = ["Scale", "SCALES", "scale", "SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_HOLE_YAW_DEG",
            "cache_dir", "tasks", "run_all", "som_data", "trained_som", "som_scaling",
@@ -174,16 +176,27 @@ def _source_hash() -> str:
     return h.hexdigest()[:10]
 
 
+#: the cache root a task of :func:`run_all` writes under: the client's, whichever process or
+#: machine the task runs on (None: this process's own, :func:`_cache_root`)
+_TASK_CACHE_ROOT: contextvars.ContextVar = contextvars.ContextVar("ch5_cache_root", default=None)
+
+
+def _cache_root() -> Path:
+    """``$REPLICA_CACHE_DIR``, else ``build/cache`` of the project."""
+    pinned = _TASK_CACHE_ROOT.get()
+    if pinned is not None:
+        return Path(pinned)
+    base = os.environ.get("REPLICA_CACHE_DIR")
+    if base:
+        return Path(base)
+    from ..figures import project_root
+    return project_root() / "build" / "cache"
+
+
 def cache_dir(mode: str) -> Path:
     """Where the chapter's results of ``mode`` are cached."""
     scale(mode)
-    base = os.environ.get("REPLICA_CACHE_DIR")
-    if base:
-        root = Path(base)
-    else:
-        from ..figures import project_root
-        root = project_root() / "build" / "cache"
-    return root / "ch5" / mode / _source_hash()
+    return _cache_root() / "ch5" / mode / _source_hash()
 
 
 def _tag(*values) -> str:
@@ -598,25 +611,65 @@ def _run_task(key, mode, seed):
     return key, time.time() - t0
 
 
-def run_all(mode: str, seed: int = 0, workers: int = 2, progress: bool = True) -> pd.DataFrame:
-    """Compute every cached result of the chapter with ``workers`` processes (1: in this
-    process). Tasks whose dependencies are done start in the order of the longest chain of
-    work each one starts; finished ones are read from the cache. Returns a table of the tasks
-    (``task``, ``wall_s``, ``finished_s`` from the start), also written as
-    ``run_all_s<seed>.csv`` beside the cache."""
-    if not (isinstance(workers, int) and workers >= 1):
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
-    cache_dir(mode)  # fix the source hash before the workers start (they inherit it)
-    todo = {k: (set(d), c) for k, d, c in tasks(mode, seed)}
-    done, rows = set(), []
-    t0 = time.time()
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(total=len(todo), desc=f"ch5 {mode}")
+def _task_name(key) -> str:
+    """A task's name in :func:`run_all`'s table: its key joined by slashes."""
+    return "/".join(map(str, key))
 
-    # priority: the longest chain of work a task starts (its cost plus that of the longest
-    # chain of tasks waiting on it), so that a cheap task that unlocks a long one goes first
+
+def _graph_task(key, mode, seed, where, *upstream):
+    """One task of :func:`run_all`'s graph: :func:`_run_task` of ``key``, writing under the
+    cache root of the process that started the run (``where``: that root and its source hash).
+    ``upstream`` holds the results of the task's dependencies, passed only so that the
+    scheduler runs those first; their results are read from the cache. A process whose package
+    sources differ from the starter's refuses the task (its result would be filed under the
+    other source hash)."""
+    root, source = where
+    here = _source_hash()
+    if here != source:
+        raise RuntimeError(f"this process's replica sources (hash {here}) differ from those "
+                           f"of the process that started the run ({source}): start the "
+                           "workers from the same checkout, and restart the Python session "
+                           "that calls run_all after editing the package")
+    token = _TASK_CACHE_ROOT.set(root)
+    try:
+        return _run_task(key, mode, seed)
+    finally:
+        _TASK_CACHE_ROOT.reset(token)
+
+
+def _task_graph(mode: str, seed: int, only=None) -> dict:
+    """The tasks :func:`run_all` computes, each after its dependencies:
+    ``key -> (dependencies, priority)``.
+
+    ``only`` keeps the given tasks (keys of :func:`tasks`, or their names as in run_all's
+    table, ``"som/cylinder"``) and every task they depend on. The priority is the longest
+    chain of work a task starts, in simulated seconds (its cost plus that of the longest chain
+    of tasks waiting on it; higher goes first), so that a cheap task that unlocks a long one
+    goes first."""
+    todo = {k: (tuple(d), c) for k, d, c in tasks(mode, seed)}
+    if only is not None:
+        if isinstance(only, str | bytes):
+            raise TypeError(f"only must be an iterable of task keys or names, got the string "
+                            f"{only!r}")
+        names = {_task_name(k): k for k in todo}
+        wanted = []
+        for item in only:
+            k = names.get(item) if isinstance(item, str) else item
+            if not isinstance(k, tuple) or k not in todo:
+                raise ValueError(f"unknown task {item!r} in only; tasks are keys of "
+                                 f"tasks({mode!r}, {seed}) such as ('som', 'cylinder') or "
+                                 f"their names such as 'som/cylinder'")
+            wanted.append(k)
+        keep: set = set()
+        while wanted:
+            k = wanted.pop()
+            if k not in keep:
+                keep.add(k)
+                wanted.extend(todo[k][0])
+        todo = {k: v for k, v in todo.items() if k in keep}
+    missing = {d for deps, _ in todo.values() for d in deps} - set(todo)
+    if missing:
+        raise RuntimeError(f"tasks depend on unknown tasks: {sorted(missing)}")
     after = {k: [j for j, (d, _) in todo.items() if k in d] for k in todo}
     rank: dict = {}
 
@@ -625,50 +678,192 @@ def run_all(mode: str, seed: int = 0, workers: int = 2, progress: bool = True) -
             rank[k] = todo[k][1] + max((chain(j) for j in after[k]), default=0.0)
         return rank[k]
 
+    order: list = []
+
+    def visit(k):
+        if k not in order:
+            for d in todo[k][0]:
+                visit(d)
+            order.append(k)
+
     for k in todo:
         chain(k)
+        visit(k)
+    return {k: (todo[k][0], rank[k]) for k in order}
 
-    def ready():
-        r = [k for k, (d, _) in todo.items() if d <= done]
-        return sorted(r, key=lambda k: -rank[k])
+
+def run_all(mode: str, seed: int = 0, workers: int = 2, progress: bool = True,
+            scheduler: str | None = None, only=None) -> pd.DataFrame:
+    """Compute every cached result of the chapter as a Dask task graph.
+
+    One task per key of :func:`tasks`, after its dependencies, with the priority of the longest
+    chain of work it starts (so that a cheap task that unlocks a long one goes first). A task
+    reads its inputs from the cache and writes its result there (the cache is the source of
+    truth; the graph only orders the work), and a finished one is read, not recomputed, so an
+    interrupted run resumes where it stopped.
+
+    Where the tasks run:
+
+    * ``scheduler=None`` (the default) and no ``$REPLICA_SCHEDULER``: on a
+      ``distributed.LocalCluster`` of ``workers`` processes with one thread each, started and
+      closed here; ``workers=1`` runs them in this process with Dask's synchronous scheduler.
+      (With worker processes, a script that calls this needs the
+      ``if __name__ == "__main__":`` guard.)
+    * ``scheduler="synchronous"``: in this process.
+    * ``scheduler="tcp://host:8786"`` (or ``$REPLICA_SCHEDULER`` when ``scheduler`` is None):
+      on the workers of that running cluster, which is left running; ``workers`` is not used.
+      The workers must run the same package sources (checked: the source hash keys the
+      cache) and see this process's cache directory at the same path (a shared filesystem,
+      ``$REPLICA_CACHE_DIR``): every task writes under the cache of the process that started
+      the run.
+
+    With a cluster, its dashboard address is printed. ``only`` (task keys of :func:`tasks` or
+    their names as in the table, e.g. ``["som/cylinder"]``) computes those tasks and what they
+    depend on instead of every task.
+
+    Returns a table of the tasks run (``task``, ``wall_s``, ``finished_s`` from the start),
+    also written as ``run_all_s<seed>.csv`` beside the cache (the run's log, not a result).
+    A failing task stops the run: the tasks not yet done are cancelled and a RuntimeError
+    names the task that failed."""
+    if isinstance(workers, bool) or not (isinstance(workers, int) and workers >= 1):
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    origin = "scheduler"
+    if scheduler is None and os.environ.get("REPLICA_SCHEDULER"):
+        scheduler, origin = os.environ["REPLICA_SCHEDULER"], "$REPLICA_SCHEDULER"
+    if scheduler is not None and scheduler != "synchronous":
+        try:
+            scheduler = scheduler_address(scheduler)
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"{origin} must be None (a local cluster), 'synchronous' or a "
+                            f"scheduler address such as 'tcp://node01:8786', got "
+                            f"{scheduler!r}") from None
+    graph = _task_graph(mode, seed, only)
+    # the starter's cache, fixed before any worker starts: every task writes under it, and
+    # only processes with the same package sources (the same source hash) may run one
+    cache = cache_dir(mode)
+    where = (str(_cache_root()), _source_hash())
+    from dask.base import tokenize
+
+    token = tokenize(mode, seed, where)[:8]
+    names = {k: f"{_task_name(k)}-{token}" for k in graph}
+    rows: list = []
+    t0 = time.time()
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=len(graph), desc=f"ch5 {mode}")
 
     def finish(key, wall):
-        done.add(key)
-        rows.append({"task": "/".join(map(str, key)), "wall_s": wall,
-                     "finished_s": time.time() - t0})
+        rows.append({"task": _task_name(key), "wall_s": wall, "finished_s": time.time() - t0})
         if bar is not None:
             bar.update(1)
             bar.set_postfix_str(rows[-1]["task"])
 
     try:
-        if workers == 1:
-            while todo:
-                k = ready()[0]
-                todo.pop(k)
-                finish(*_run_task(k, mode, seed))
+        if scheduler == "synchronous" or (scheduler is None and workers == 1):
+            _run_synchronous(graph, names, (mode, seed, where), finish)
         else:
-            with ProcessPoolExecutor(max_workers=workers) as ex:
-                running = {}
-                while todo or running:
-                    for k in ready():
-                        if len(running) >= workers:
-                            break
-                        todo.pop(k)
-                        running[ex.submit(_run_task, k, mode, seed)] = k
-                    if not running:
-                        raise RuntimeError(f"tasks with unmet dependencies: {list(todo)}")
-                    finished, _ = wait(running, return_when=FIRST_COMPLETED)
-                    for f in finished:
-                        running.pop(f)
-                        finish(*f.result())
+            _run_on_cluster(graph, names, (mode, seed, where), finish, scheduler, workers)
     finally:
         if bar is not None:
             bar.close()
-    table = pd.DataFrame(rows)
-    path = cache_dir(mode) / f"run_all_s{seed}.csv"
+    table = pd.DataFrame(rows, columns=["task", "wall_s", "finished_s"])
+    path = cache / f"run_all_s{seed}.csv"
     path.parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(path, index=False)
     return table
+
+
+def _run_synchronous(graph, names, args, finish) -> None:
+    """:func:`run_all`'s graph in this process, with Dask's synchronous scheduler."""
+    import dask
+    from dask.callbacks import Callback
+
+    nodes: dict = {}
+    for k, (deps, _) in graph.items():
+        nodes[k] = dask.delayed(_graph_task, pure=False)(
+            k, *args, *(nodes[d] for d in deps), dask_key_name=names[k])
+    task_of = {v: k for k, v in names.items()}
+    running: list = []
+
+    def pretask(key, dsk, state):
+        running[:] = [key]
+
+    def posttask(key, result, dsk, state, worker_id):
+        finish(*result)
+
+    try:
+        with Callback(pretask=pretask, posttask=posttask):
+            dask.compute(*nodes.values(), scheduler="synchronous", optimize_graph=False)
+    except Exception as exc:
+        failed = task_of.get(running[0]) if running else None
+        if failed is None:
+            raise
+        raise RuntimeError(f"ch5 task {_task_name(failed)} failed: {exc!r}") from exc
+
+
+def _run_on_cluster(graph, names, args, finish, address, workers) -> None:
+    """:func:`run_all`'s graph on a Dask cluster: a local one of ``workers`` processes
+    (``address`` None; closed at the end, also after an error or an interruption) or the
+    running one at ``address`` (left running; this run's tasks are cancelled if it stops)."""
+    from distributed import Client, LocalCluster, as_completed
+
+    with contextlib.ExitStack() as stack:
+        if address is None:
+            cluster = stack.enter_context(LocalCluster(n_workers=workers, threads_per_worker=1,
+                                                       processes=True))
+            client = stack.enter_context(Client(cluster))
+        else:
+            try:
+                client = stack.enter_context(Client(address))
+            except OSError as exc:
+                raise OSError(f"no Dask scheduler answers at {address}: {exc}") from exc
+        from tqdm.auto import tqdm
+        tqdm.write(f"ch5 {args[0]}: Dask dashboard at {client.dashboard_link}")
+        _check_workers(client, args[2][1])
+        futures: dict = {}
+        for k, (deps, priority) in graph.items():
+            futures[k] = client.submit(_graph_task, k, *args, *(futures[d] for d in deps),
+                                       key=names[k], priority=priority, pure=False)
+        task_of = {v: k for k, v in names.items()}
+        try:
+            for fut in as_completed(list(futures.values())):
+                if fut.status == "finished":
+                    finish(*fut.result())
+                    continue
+                failed = _failed_first(task_of[fut.key], graph, futures)
+                try:
+                    futures[failed].result()
+                except Exception as exc:
+                    raise RuntimeError(f"ch5 task {_task_name(failed)} failed: {exc!r}") from exc
+                raise RuntimeError(f"ch5 task {_task_name(failed)} ended as "
+                                   f"{futures[failed].status!r} on the cluster")
+        except BaseException:
+            client.cancel(list(futures.values()))
+            raise
+
+
+def _failed_first(key, graph, futures):
+    """The task upstream of ``key`` (or ``key`` itself) whose failure failed ``key``."""
+    for d in graph[key][0]:
+        if futures[d].status == "error":
+            return _failed_first(d, graph, futures)
+    return key
+
+
+def _check_workers(client, source: str) -> None:
+    """A RuntimeError unless every worker of ``client`` can import replica and runs the same
+    package sources as this process (source hash ``source``)."""
+    try:
+        found = client.run(_source_hash)
+    except Exception as exc:
+        raise RuntimeError(f"the Dask workers cannot run replica's code ({exc!r}); install "
+                           "the project, from the same checkout, where they run") from exc
+    odd = {w: h for w, h in found.items() if h != source}
+    if odd:
+        raise RuntimeError(f"Dask workers run other replica sources than this process "
+                           f"(source hash {source}): {odd}; start them from the same checkout, "
+                           "and restart this Python session after editing the package")
 
 
 # ---------------------------------------------------------------------------- analysis

@@ -1,0 +1,163 @@
+"""Chapter 5's tasks as a Dask graph (ch5.run_all): the same results wherever they run."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from replica.experiments import ch5, scheduler_address
+
+# a few cheap smoke tasks: the chain som_data -> som -> learning run of the square, and a
+# random-controller evaluation chunk that depends on nothing
+SMOKE_TASKS = [("learn", "square"), ("eval", "cyl_random_long", 0)]
+SMOKE_NAMES = {"som_data/square", "som/square", "learn/square", "eval/cyl_random_long/0"}
+
+
+def _outputs(root) -> dict:
+    """Every file under a cache root by relative path, with its bytes; the run log left out."""
+    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*"))
+            if p.is_file() and not p.name.startswith("run_all_s")}
+
+
+@pytest.fixture(scope="module")
+def one_worker_cluster():
+    """A running cluster of one worker process, reached by address like a remote one."""
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as cluster:
+        yield cluster
+
+
+def test_only_pulls_in_the_dependencies_and_ranks_by_the_chain_of_work():
+    graph = ch5._task_graph("smoke", 0, SMOKE_TASKS)
+    assert {ch5._task_name(k) for k in graph} == SMOKE_NAMES
+    order = list(graph)
+    for k, (deps, _) in graph.items():  # every task after its dependencies
+        assert all(order.index(d) < order.index(k) for d in deps)
+    prio = {ch5._task_name(k): p for k, (_, p) in graph.items()}
+    # the SOM data starts the longest chain; the cheap SOM unlocks the learning run
+    assert prio["som_data/square"] > prio["som/square"] > prio["learn/square"]
+    assert prio["som/square"] > prio["eval/cyl_random_long/0"]
+    assert set(ch5._task_graph("smoke", 0, ["som/square"])) == {("som_data", "square"),
+                                                                ("som", "square")}
+    assert len(ch5._task_graph("smoke", 0)) == len(ch5.tasks("smoke", 0))
+
+
+def test_results_do_not_depend_on_the_scheduler(tmp_path, monkeypatch, one_worker_cluster):
+    runs = {}
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path / "serial"))
+    table = ch5.run_all("smoke", 0, workers=1, progress=False, only=SMOKE_TASKS)
+    assert set(table.task) == SMOKE_NAMES and list(table.columns) == ["task", "wall_s",
+                                                                      "finished_s"]
+    runs["serial"] = _outputs(tmp_path / "serial")
+
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path / "one"))
+    address = one_worker_cluster.scheduler_address
+    table = ch5.run_all("smoke", 0, progress=False, only=SMOKE_TASKS, scheduler=address)
+    assert set(table.task) == SMOKE_NAMES
+    runs["one worker"] = _outputs(tmp_path / "one")
+    assert len(one_worker_cluster.scheduler_info["workers"]) == 1  # left running
+
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path / "two"))
+    table = ch5.run_all("smoke", 0, workers=2, progress=False, only=SMOKE_TASKS)
+    assert set(table.task) == SMOKE_NAMES
+    runs["two workers"] = _outputs(tmp_path / "two")
+    assert len(list((tmp_path / "two").glob("ch5/smoke/*/run_all_s0.csv"))) == 1
+
+    serial = runs.pop("serial")
+    assert any(name.endswith(".npz") for name in serial) and len(serial) > 5
+    for where, files in runs.items():
+        assert sorted(files) == sorted(serial), where
+        differ = [name for name in serial if files[name] != serial[name]]
+        assert not differ, f"{where}: {differ}"
+
+    # a second run reads everything from the cache
+    again = ch5.run_all("smoke", 0, workers=1, progress=False, only=SMOKE_TASKS)
+    assert set(again.task) == SMOKE_NAMES and _outputs(tmp_path / "two") == serial
+
+
+def _broken_som_data(root, peg="triangle"):
+    """A damaged SOM data file in the cache under ``root``: the SOM task that reads it fails."""
+    folder = root / "ch5" / "smoke" / ch5._source_hash()
+    folder.mkdir(parents=True)
+    sc = ch5.scale("smoke")
+    (folder / f"som_data_{peg}_{ch5._som_data_tag(sc, peg)}_s0.npy").write_bytes(b"damaged")
+
+
+def test_a_failing_task_is_named(tmp_path, monkeypatch):
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
+    _broken_som_data(tmp_path)
+    with pytest.raises(RuntimeError, match="ch5 task som/triangle failed") as err:
+        ch5.run_all("smoke", 0, workers=1, progress=False, only=["learn/triangle"])
+    assert isinstance(err.value.__cause__, ValueError)
+    assert not list(tmp_path.rglob("learn_triangle_*"))
+
+
+def test_a_failing_task_on_a_cluster_is_named_and_the_cluster_kept(tmp_path, monkeypatch,
+                                                                   one_worker_cluster):
+    from distributed import Client
+
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
+    _broken_som_data(tmp_path)
+    address = one_worker_cluster.scheduler_address
+    with pytest.raises(RuntimeError, match="ch5 task som/triangle failed"):
+        ch5.run_all("smoke", 0, scheduler=address, progress=False,
+                    only=[("learn", "triangle"), ("eval", "cyl_random_long", 0)])
+    assert not list(tmp_path.rglob("learn_triangle_*"))
+    with Client(address) as client:  # the cluster still runs, and lets go of the run's tasks
+        assert client.submit(np.add, 1, 2).result() == 3
+        left = None
+        for _ in range(50):
+            left = client.run_on_scheduler(
+                lambda dask_scheduler: [str(k) for k in dask_scheduler.tasks if "/" in str(k)])
+            if not left:
+                break
+            time.sleep(0.2)
+        assert left == []
+
+
+def test_workers_with_other_sources_are_refused(tmp_path):
+    class Workers:  # what Client.run answers: the source hash of each worker
+        def run(self, function):
+            return {"tcp://10.0.0.7:40000": function(), "tcp://10.0.0.8:40000": "0123456789"}
+
+    with pytest.raises(RuntimeError, match="other replica sources.*10.0.0.8"):
+        ch5._check_workers(Workers(), ch5._source_hash())
+    with pytest.raises(RuntimeError, match="sources .* differ"):
+        ch5._graph_task(("som_data", "square"), "smoke", 0, (str(tmp_path), "0123456789"))
+    assert not list(tmp_path.iterdir())
+
+
+def test_bad_arguments_fail_clearly(monkeypatch):
+    with pytest.raises(ValueError, match="workers must be a positive integer, got 0"):
+        ch5.run_all("smoke", workers=0)
+    with pytest.raises(ValueError, match="workers"):
+        ch5.run_all("smoke", workers=True)
+    with pytest.raises(ValueError, match=r"scheduler must be .*tcp://node01:8786.*'node01:8786'"):
+        ch5.run_all("smoke", scheduler="node01:8786")
+    with pytest.raises(TypeError, match="scheduler must be"):
+        ch5.run_all("smoke", scheduler=8786)
+    monkeypatch.setenv("REPLICA_SCHEDULER", "http://node01:8786")
+    with pytest.raises(ValueError, match=r"\$REPLICA_SCHEDULER must be"):
+        ch5.run_all("smoke")
+    monkeypatch.delenv("REPLICA_SCHEDULER")
+    with pytest.raises(ValueError, match="unknown task 'som/hexagon'"):
+        ch5.run_all("smoke", only=["som/hexagon"])
+    with pytest.raises(TypeError, match="only must be an iterable"):
+        ch5.run_all("smoke", only="som/square")
+
+
+@pytest.mark.parametrize("address", ["tcp://node01:8786", "tls://10.0.0.7:8786",
+                                     "tcp://[::1]:8786", " tcp://node01.cluster:1234 "])
+def test_scheduler_addresses(address):
+    assert scheduler_address(address) == address.strip()
+
+
+@pytest.mark.parametrize("address", ["node01:8786", "tcp://node01", "http://node01:8786",
+                                     "tcp://node01:0", "tcp://node01:99999", "tcp://:8786",
+                                     "tcp://node 01:8786", ""])
+def test_bad_scheduler_addresses(address):
+    with pytest.raises(ValueError, match="tcp://host:port"):
+        scheduler_address(address)
