@@ -236,6 +236,87 @@ CASES += [
 ]
 
 
+def _env(**kw):
+    from replica.zebra import PegInHoleEnv
+    return PegInHoleEnv(**kw)
+
+
+def _datasets():
+    from replica import datasets
+    return datasets
+
+
+def _figures():
+    from replica import figures
+    return figures
+
+
+X2 = np.ones((4, 2))
+CASES += [
+    ("kohonen problem", lambda: _datasets().kohonen_two_class("medium", 2, 10), ValueError,
+     "problem must be 'easy' or 'hard'"),
+    ("kohonen d 0", lambda: _datasets().kohonen_two_class("easy", 0, 10), ValueError,
+     "must be a positive integer"),
+    ("kohonen n float", lambda: _datasets().kohonen_two_class("easy", 2, 2.5), ValueError,
+     "must be a positive integer"),
+    ("data file name", lambda: _datasets().fetch_file("iris"), ValueError,
+     "name must be one of"),
+    ("figures mode", lambda: _figures().figures_root("fast"), ValueError,
+     "mode must be one of"),
+    ("book run name", lambda: _figures().BookRun("intro", "smoke", 0), ValueError,
+     "notebook name must start with chNN"),
+    ("env timeout 0", lambda: _env(timeout=0.0), ValueError, "timeout must be positive"),
+    ("env timeout NaN", lambda: _env(timeout=NAN), ValueError, "timeout must be positive"),
+    ("env max_offset", lambda: _env(max_offset=0.01), ValueError,
+     r"max_offset must lie in \[0, 0.006\] m"),
+    ("env max_offset NaN", lambda: _env(max_offset=NAN), ValueError, "max_offset must lie in"),
+    ("env max_yaw", lambda: _env(max_yaw_deg=20.0), ValueError,
+     r"max_yaw_deg must lie in \[0, 14\]"),
+    ("env action frame", lambda: _env(action_frame="tool"), ValueError,
+     "action_frame must be 'hole' or 'base'"),
+    ("env render mode", lambda: _env(render_mode="human"), ValueError,
+     "render_mode must be None or one of"),
+    ("env scene type", lambda: _env(scene="square"), TypeError, "scene must be a Scene"),
+    ("env peg and scene", lambda: _env(scene=_scene(), peg="square"), ValueError,
+     "give scene or peg, not both"),
+    ("phase rlen 0", lambda: __import__("replica.som", fromlist=["x"]).Phase(0, 0.1, 2),
+     ValueError, "Phase.rlen must be a positive integer"),
+    ("phase alpha 2", lambda: __import__("replica.som", fromlist=["x"]).Phase(10, 2.0, 2),
+     ValueError, r"Phase.alpha must be in \(0, 1\]"),
+    ("phase radius NaN", lambda: __import__("replica.som", fromlist=["x"]).Phase(10, 0.1, NAN),
+     ValueError, "Phase.radius must be a finite number"),
+    ("epoch schedule 0", lambda: __import__("replica.som", fromlist=["x"]).EpochSchedule(0),
+     ValueError, "epochs must be a positive number"),
+    ("epoch schedule fraction", lambda: __import__("replica.som", fromlist=["x"])
+     .EpochSchedule(5, ordering_fraction=1.0), ValueError, "ordering_fraction must lie in"),
+    ("SOM xdim 0", lambda: SOM(0, 2).fit(X2), ValueError, "positive integer"),
+    ("SOM topology", lambda: SOM(2, 2, topology="tri").fit(X2), ValueError,
+     "topology must be one of"),
+    ("SOM order", lambda: SOM(2, 2, order="sorted").fit(X2), ValueError,
+     "order must be one of"),
+    ("SOM dtype", lambda: SOM(2, 2, dtype="int8").fit(X2), ValueError,
+     "dtype must be 'float32' or 'float64'"),
+    ("SOM codebook rows", lambda: SOM(2, 2).set_codebook(np.ones((3, 2))), ValueError,
+     "codebook must have 4 rows"),
+    ("SOM label length", lambda: SOM(2, 1).set_codebook([[0.0], [1.0]]).label(
+        [[0.0], [1.0]], ["a"]), ValueError, "y must be 1-D with 2 entries"),
+    ("SOM ties", lambda: SOM(2, 1).set_codebook([[0.0], [1.0]]).label(
+        [[0.0], [1.0]], ["a", "b"], ties="last"), ValueError, "ties must be"),
+    ("SOM sparse", lambda: SOM(2, 2).fit(__import__("scipy.sparse", fromlist=["x"])
+                                         .csr_matrix(X2)), TypeError, "dense data is required"),
+    ("SOM activation sigma", lambda: _som().activations(np.zeros((1, 3)), sigma=0.0),
+     ValueError, "sigma must be a positive finite number"),
+    ("SOM unknown threshold", lambda: _som().unknown_state(np.zeros((1, 3)), -1.0),
+     ValueError, "threshold must be a number >= 0"),
+    ("SOM region tau", lambda: _som().region_map(np.zeros((2, 3)), ["a", "b"], tau=1.5),
+     ValueError, r"tau must lie in \(0, 1\)"),
+    ("q learner states 0", lambda: QLearner(0, 3), ValueError, "n_states"),
+    ("q learner alpha_min", lambda: QLearner(4, 3, alpha_rule="trial", alpha_min=0.9),
+     ValueError, "alpha_min must lie in"),
+    ("q learner gamma", lambda: QLearner(4, 3, gamma=1.5), ValueError, "gamma"),
+]
+
+
 @pytest.mark.parametrize(("call", "exc", "phrase"), [c[1:] for c in CASES],
                          ids=[c[0] for c in CASES])
 def test_bad_input_gives_a_clear_error(call, exc, phrase):
