@@ -42,15 +42,21 @@ def reproduce(session):
 def book(session):
     """Build the offline HTML book (Sphinx + myst-nb) from the executed notebooks.
 
-    Argument after ``--``: the mode whose executed notebooks to use (default full); they are
-    produced by ``nox -s reproduce -- <mode>`` first when missing. Output: build/site/.
+    Argument after ``--``: the mode whose executed notebooks to use (default full). They come
+    from ``nox -s reproduce -- <mode>``, which this session never starts by itself (a full run
+    takes hours); a notebook missing from ``build/book/<mode>/`` is an error. Only notebooks
+    that ran to the end are there (runs are staged). Output: build/site/.
     """
     mode = session.posargs[0] if session.posargs else "full"
-    session.install("-e", ".[book,site]")
+    if mode not in ("smoke", "quick", "full"):
+        session.error(f"mode must be smoke, quick or full, got {mode!r}")
     executed = Path("build") / "book" / mode
-    if not list(executed.glob("ch*.ipynb")):
-        session.run("python", "-m", "replica.reproduce", mode,
-                    env={"REPLICA_PROJECT_ROOT": os.getcwd()})
+    sources = sorted(p.stem for p in Path("book").glob("ch[0-9][0-9]_*.py"))
+    missing = [name for name in sources if not (executed / f"{name}.ipynb").exists()]
+    if missing:
+        session.error(f"no executed notebook in {executed} for {missing}: run "
+                      f"'nox -s reproduce -- {mode}' first (full takes hours; quick minutes)")
+    session.install("-e", ".[book,site]")
     src = Path("build") / "site-src"
     shutil.rmtree(src, ignore_errors=True)
     src.mkdir(parents=True)
