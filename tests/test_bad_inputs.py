@@ -130,6 +130,8 @@ CASES += [
      "line 2 has a NaN or infinite component"),
     ("dat inf", lambda: read_dat(_file("2\ninf 1\n")), ValueError, "NaN or infinite"),
     ("dat no vectors", lambda: read_dat(_file("2\n")), ValueError, "no data vectors"),
+    ("dat header too small", lambda: read_dat(_file("2\n1 2 3\n4 5 6\n")), ValueError,
+     "the header gives dimension 2, but every line has 3 numbers"),
     ("dat binary", lambda: read_dat(_file_bytes(b"\xff\xfe\x00")), ValueError,
      "not a text file"),
     ("cod xdim float", lambda: read_cod(_file("2 hexa 2.5 2 bubble\n1 2\n")), ValueError,

@@ -25,7 +25,7 @@ def test_sompak_data_files_round_trip(tmp_path_factory, X, data):
                                 max_size=len(X)))
     path = tmp_path_factory.mktemp("dat") / "x.dat"
     write_dat(path, X, labels=labels)
-    back, back_labels = read_dat(path)
+    back, back_labels = read_dat(path, numeric_labels=True)
     np.testing.assert_allclose(back, X, rtol=1e-5, atol=1e-300)
     if all(lab is None for lab in labels):
         assert back_labels is None
@@ -87,3 +87,43 @@ def test_som_winner_is_the_nearest_unit(X):
     D = som.transform(X)
     w = som.predict(X)
     np.testing.assert_allclose(D[np.arange(len(X)), w], D.min(axis=1), rtol=1e-9, atol=1e-9)
+
+
+# ---------------------------------------------------------------------------- geometry
+from replica import peg2d  # noqa: E402
+
+TASK = peg2d.PegHole()
+tilt = st.floats(-1.2, 1.2, allow_nan=False)
+coord = st.floats(-3.0, 3.0, allow_nan=False)
+
+
+@FAST
+@given(tilt, coord, coord)
+def test_peg_corners_are_a_rigid_rectangle(theta, x, y):
+    C = peg2d.peg_corners(TASK, theta, (x, y))
+    sides = np.linalg.norm(np.roll(C, -1, axis=0) - C, axis=1)
+    np.testing.assert_allclose(sides, [TASK.width, TASK.height] * 2, rtol=1e-12)
+    np.testing.assert_allclose(np.dot(C[1] - C[0], C[3] - C[0]), 0.0, atol=1e-12)
+
+
+@FAST
+@given(st.floats(0.0, 1.5), coord, st.floats(1e-6, 3.0))
+def test_a_peg_above_the_surface_penetrates_nothing(theta, x, y):
+    # tilted by 0..pi/2 with its bottom-left corner above y = 0, every corner is above it
+    assert peg2d.penetration_area(TASK, theta, (x, y)) == 0.0
+
+
+@FAST
+@given(tilt, coord, coord)
+def test_penetration_is_a_non_negative_part_of_the_peg(theta, x, y):
+    a = peg2d.penetration_area(TASK, theta, (x, y))
+    assert 0.0 <= a <= TASK.width * TASK.height + 1e-9
+
+
+@FAST
+@given(st.sampled_from(peg2d.ALL_STATES), st.integers(0, 2**31 - 1))
+def test_sampled_contact_states_are_valid_poses_in_contact(state, seed):
+    cfg = peg2d.sample_configurations(TASK, state, 3, random_state=seed)
+    for theta, BL in zip(cfg["theta"], cfg["BL"], strict=True):
+        assert peg2d.penetration_area(TASK, float(theta), BL) < 1e-9
+        assert peg2d.contacts(TASK, float(theta), BL, tol=1e-6)

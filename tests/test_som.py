@@ -276,7 +276,10 @@ def test_cod_and_dat_round_trip(tmp_path):
     np.testing.assert_allclose(back.codebook_, som.codebook_, rtol=1e-5)
     assert labels == ["a", None, "b", "c", None, "d"]
     write_dat(tmp_path / "d.dat", X, labels=[str(v) for v in y])
-    X2, y2 = read_dat(tmp_path / "d.dat")
+    # numeric labels on every line look like a header dimension that is too small
+    with pytest.raises(ValueError, match="gives dimension 2, but every line has 3 numbers"):
+        read_dat(tmp_path / "d.dat")
+    X2, y2 = read_dat(tmp_path / "d.dat", numeric_labels=True)
     np.testing.assert_allclose(X2, X, rtol=1e-5)
     assert y2 == [str(v) for v in y]
 

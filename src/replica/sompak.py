@@ -42,7 +42,15 @@ def _header_int(path, line_no, text, value, name, minimum=1):
     return v
 
 
-def _parse_vectors(lines, dim, path):
+def _is_number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def _parse_vectors(lines, dim, path, numeric_labels=False):
     X = np.empty((len(lines), dim))
     labels = []
     for i, (n, ln) in enumerate(lines):
@@ -56,17 +64,33 @@ def _parse_vectors(lines, dim, path):
         if not np.all(np.isfinite(X[i])):
             raise ValueError(f"{path}: line {n} has a NaN or infinite component: {ln!r}")
         labels.append(" ".join(parts[dim:]) or None)
+    if lines and not numeric_labels:
+        extra = [ln.split()[dim:] for _, ln in lines]
+        if all(extra) and len({len(e) for e in extra}) == 1 and all(
+                _is_number(t) for e in extra for t in e):
+            k = len(extra[0])
+            raise ValueError(
+                f"{path}: the header gives dimension {dim}, but every line has {dim + k} "
+                f"numbers; the header is likely wrong (or, if the last {k} number(s) of every "
+                f"line are labels, pass numeric_labels=True)")
     return X, labels
 
 
-def read_dat(path: str | PathLike) -> tuple[np.ndarray, list | None]:
-    """``(X, labels)`` from a SOM_PAK data file; ``labels`` is None when no line has one."""
+def read_dat(path: str | PathLike, *,
+             numeric_labels: bool = False) -> tuple[np.ndarray, list | None]:
+    """``(X, labels)`` from a SOM_PAK data file; ``labels`` is None when no line has one.
+
+    SOM_PAK reads whatever follows the ``dim`` components of a line as its label. When every
+    line has the same number of extra fields and all of them are numbers, the header's
+    dimension is most likely too small, and a ``ValueError`` says so; pass
+    ``numeric_labels=True`` to read such fields as labels.
+    """
     lines = _rows(path)
     if not lines:
         raise ValueError(f"{path}: empty SOM_PAK data file")
     n, first = lines[0]
     dim = _header_int(path, n, first, first.split()[0], "the dimension")
-    X, labels = _parse_vectors(lines[1:], dim, path)
+    X, labels = _parse_vectors(lines[1:], dim, path, numeric_labels)
     if len(X) == 0:
         raise ValueError(f"{path}: no data vectors after the header")
     return X, (labels if any(lab is not None for lab in labels) else None)
@@ -82,8 +106,9 @@ def write_dat(path: str | PathLike, X, labels=None) -> None:
     _write_vectors(path, f"{X.shape[1]}", X, labels)
 
 
-def read_cod(path: str | PathLike) -> tuple[SOM, list | None]:
-    """``(som, labels)`` from a SOM_PAK codebook file; the SOM carries the codebook."""
+def read_cod(path: str | PathLike, *, numeric_labels: bool = False) -> tuple[SOM, list | None]:
+    """``(som, labels)`` from a SOM_PAK codebook file; the SOM carries the codebook.
+    ``numeric_labels`` as for :func:`read_dat`."""
     lines = _rows(path)
     if not lines:
         raise ValueError(f"{path}: empty SOM_PAK codebook file")
@@ -99,7 +124,7 @@ def read_cod(path: str | PathLike) -> tuple[SOM, list | None]:
     if topol not in TOPOLOGIES or neigh not in NEIGHBORHOODS:
         raise ValueError(f"{path}: line {n}: unknown topology/neighbourhood "
                          f"{topol!r}/{neigh!r}; expected one of {TOPOLOGIES} / {NEIGHBORHOODS}")
-    X, labels = _parse_vectors(lines[1:], dim, path)
+    X, labels = _parse_vectors(lines[1:], dim, path, numeric_labels)
     if len(X) != xdim * ydim:
         raise ValueError(f"{path}: a {xdim}x{ydim} map needs {xdim * ydim} codebook lines, "
                          f"the file has {len(X)}")
