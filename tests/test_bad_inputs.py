@@ -6,13 +6,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from replica import qlearning
+from replica import agent, datasets, elman, metrics, peg2d, qlearning
+from replica import gridworld as gw
+from replica import qlearning as ql
 from replica._validation import check_random_state, check_seed_key
 from replica.agent import LocationRegions, QLearner, SOMFeatures
+from replica.baselines import LVQ1Classifier
 from replica.metrics import rates
+from replica.msom import MultiSOMClassifier
 from replica.som import SOM
 from replica.sompak import read_cod, read_dat, write_dat
-from replica.zebra import ControlParams
+from replica.zebra import ControlParams, PegInHoleEnv, Scene
 
 NAN = float("nan")
 INF = float("inf")
@@ -322,5 +326,291 @@ CASES += [
 @pytest.mark.parametrize(("call", "exc", "phrase"), [c[1:] for c in CASES],
                          ids=[c[0] for c in CASES])
 def test_bad_input_gives_a_clear_error(call, exc, phrase):
+    with pytest.raises(exc, match=phrase):
+        call()
+
+
+# ---------------------------------------------------------------------------- more entry points
+_XY = (np.random.default_rng(0).normal(size=(20, 2)), np.repeat([0, 1], 10))
+X, y = _XY
+
+
+def _m1():
+    return gw.load_mappings()["mapping1"]
+
+
+class _Env:
+    n_actions, timeout, action_frame = 3, 1.0, "base"
+    scene = Scene()
+
+
+MORE = [
+    ('gw move action',
+     lambda: gw.move(_m1(), 0, 0, 9),
+     ValueError, 'action must be in 0\\.\\.7, got 9'),
+    ('gw move x',
+     lambda: gw.move(_m1(), 20, 0, 0),
+     ValueError, 'x must be a cell index in 0\\.\\.10, got 20'),
+    ('gw walk len',
+     lambda: gw.random_walk(_m1(), 0),
+     ValueError, 'max_len must be >= 1, got 0'),
+    ('gw sequences n',
+     lambda: gw.random_sequences(_m1(), 0, 10),
+     ValueError, 'need n >= 1 and max_len >= 3, got n=0, max_le'),
+    ('gw mapping grid',
+     lambda: gw.SensorMapping("x", np.zeros((3, 4), int), ("A",)),
+     ValueError, 'grid must be a square 2\\-D array, got shape \\(3'),
+    ('gw mapping goal',
+     lambda: gw.SensorMapping("x", np.zeros((3, 3), int), ("A",)),
+     ValueError, 'grid must have exactly one goal cell \\(\\-1\\), go'),
+    ('gw mapping float',
+     lambda: gw.SensorMapping("x", np.zeros((3, 3)), ("A",)),
+     ValueError, 'grid must hold integer symbol indices, got dt'),
+    ('gw mapping alphabet',
+     lambda: gw.SensorMapping("x", np.array([[0,0,0],[0,-1,0],[0,0,0]]), ()),
+     ValueError, 'alphabet must be non\\-empty and without repeat'),
+    ('gw mapping symbol',
+     lambda: gw.SensorMapping("x", np.array([[0,0,0],[0,-1,0],[0,0,5]]), ("A",)),
+     ValueError, 'grid symbols must lie in 0\\.\\.0 \\(or \\-1 for the '),
+    ('gw policy steps shape',
+     lambda: gw.policy_steps(_m1(), np.zeros(3, int)),
+     ValueError, 'policy must give one action 0\\.\\.7 per symbol \\('),
+    ('gw load path',
+     lambda: gw.load_mappings("/nonexistent.json"),
+     FileNotFoundError, "\\[Errno 2\\] No such file or directory: '/nonexi"),
+    ('elman symbols',
+     lambda: elman.ElmanNetwork(0).fit([[0, 1]]),
+     ValueError, 'n_symbols must be an integer >= 1, got 0'),
+    ('elman hidden',
+     lambda: elman.ElmanNetwork(3, n_hidden=0).fit([[0, 1]]),
+     ValueError, 'n_hidden must be an integer >= 1, got 0'),
+    ('elman lr',
+     lambda: elman.ElmanNetwork(3, learning_rate=-1).fit([[0, 1]]),
+     ValueError, 'learning_rate must be a number in \\(0\\.0, inf\\),'),
+    ('elman momentum',
+     lambda: elman.ElmanNetwork(3, momentum=1.5).fit([[0, 1]]),
+     ValueError, 'momentum must be a number in \\[0\\.0, 1\\.0\\), got '),
+    ('elman seq symbol',
+     lambda: elman.ElmanNetwork(3).fit([[0, 5]]),
+     ValueError, 'sequences\\[0\\] holds unknown symbol 5 at positi'),
+    ('elman seq empty',
+     lambda: elman.ElmanNetwork(3).fit([]),
+     ValueError, 'sequences is empty: give at least one sequenc'),
+    ('elman seq float',
+     lambda: elman.ElmanNetwork(3).fit([[0.5, 1]]),
+     TypeError, 'sequences\\[0\\] must hold integer symbol indices'),
+    ('elman partition',
+     lambda: elman.partition_cells(np.zeros((2, 2)), 0),
+     ValueError, 'n_intervals must be an integer >= 1, got 0'),
+    ('metrics confusion len',
+     lambda: metrics.confusion_percent(["a"], ["a", "b"], ["a"]),
+     ValueError, 'y_true and y_pred must be 1\\-D of one length, '),
+    ('ql temperatures n',
+     lambda: ql.temperatures(75, 0.5, 0.99, -1),
+     ValueError, 'n must be a non\\-negative int \\(a number of tri'),
+    ('ql qparams beta',
+     lambda: ql.QParams(beta=1.5),
+     ValueError, 'QParams\\.beta out of range: 1\\.5'),
+    ('ql qparams tmin',
+     lambda: ql.QParams(t_min=-1),
+     ValueError, 'QParams\\.t_min out of range: \\-1'),
+    ('ql qparams alpha0',
+     lambda: ql.QParams(alpha0=0),
+     ValueError, 'QParams\\.alpha0 out of range: 0'),
+    ('ql symbol table',
+     lambda: ql.current_symbol_table(0),
+     ValueError, 'n_symbols must be a positive int, got 0'),
+    ('ds bayes problem',
+     lambda: datasets.bayes_error("x", 2),
+     ValueError, "problem must be 'easy' or 'hard', got 'x'"),
+    ('ds bayes d',
+     lambda: datasets.bayes_error("easy", 0),
+     ValueError, 'd must be a positive integer, got 0'),
+    ('ds params d',
+     lambda: datasets.kohonen_params("easy", -1),
+     ValueError, 'd must be a positive integer, got \\-1'),
+    ('ds boundaries',
+     lambda: datasets.bayes_boundaries_1d("medium"),
+     ValueError, "problem must be 'easy' or 'hard', got 'medium"),
+    ('peg clearance',
+     lambda: peg2d.PegHole(clearance=1.5),
+     ValueError, 'clearance must be > 0 and < 1 \\(the ratio \\(W \\-'),
+    ('peg width',
+     lambda: peg2d.PegHole(width=0),
+     ValueError, 'width must be a finite number > 0, got 0'),
+    ('peg tilt',
+     lambda: peg2d.PegHole(max_tilt_deg=95),
+     ValueError, 'max_tilt_deg must be in \\(0, 90\\) degrees, got '),
+    ('peg state',
+     lambda: peg2d.sample_configurations(peg2d.PegHole(), "p9", 3),
+     ValueError, "unknown state 'p9'; expected one of \\('p1', 'p"),
+    ('peg n',
+     lambda: peg2d.sample_configurations(peg2d.PegHole(), "p1", 0),
+     ValueError, 'n must be a positive integer, got 0'),
+    ('peg mu',
+     lambda: peg2d.sample(peg2d.PegHole(), ["p1"], 5, mu=-0.1),
+     ValueError, 'mu must be a finite number >= 0 \\(Coulomb fric'),
+    ('peg states empty',
+     lambda: peg2d.sample(peg2d.PegHole(), [], 5),
+     ValueError, 'states is empty; give at least one of p1, p2,'),
+    ('peg config theta',
+     lambda: peg2d.configuration(peg2d.PegHole(), "p1", theta=2.0),
+     ValueError, 'theta=2\\.0 rad is outside the tilt range of st'),
+    ('peg config position',
+     lambda: peg2d.configuration(peg2d.PegHole(), "p1", position=2.0),
+     ValueError, 'position must be a fraction in \\[0, 1\\], got 2\\.'),
+    ('peg task type',
+     lambda: peg2d.contacts("task", 0.1, (0, 0)),
+     TypeError, 'task must be a PegHole, got str'),
+    ('peg tilt range state',
+     lambda: peg2d.tilt_range(peg2d.PegHole(), "q1"),
+     ValueError, "unknown state 'q1'; expected one of \\('p1', 'p"),
+    ('lvq alpha',
+     lambda: LVQ1Classifier(alpha=2).fit(X, y),
+     ValueError, 'alpha must be a number in \\(0, 1\\], got 2'),
+    ('lvq knn',
+     lambda: LVQ1Classifier(knn=-1).fit(X, y),
+     ValueError, 'knn must be a non\\-negative int, got \\-1'),
+    ('lvq epochs',
+     lambda: LVQ1Classifier(n_epochs=0).fit(X, y),
+     ValueError, 'n_epochs must be a positive number, got 0'),
+    ('msom labeling',
+     lambda: MultiSOMClassifier(2, 2, labeling="both").fit(X, y),
+     ValueError, "labeling must be one of \\('joint', 'separate'\\)"),
+    ('msom relabel classes',
+     lambda: MultiSOMClassifier(2, 2, random_state=0).fit(X, y).relabel(X, y + 5),
+     ValueError, 'y holds classes the maps were not trained on:'),
+    ('msom relabel labeling',
+     lambda: MultiSOMClassifier(2, 2, random_state=0).fit(X, y).relabel(X, y, "x"),
+     ValueError, "labeling must be one of \\('joint', 'separate'\\)"),
+    ('agent peg',
+     lambda: agent.perception_for(None, "hexagon"),
+     ValueError, "unknown peg 'hexagon'; expected one of \\['cyli"),
+    ('agent regions segments',
+     lambda: agent.LocationRegions(n_angle_segments=0),
+     ValueError, 'n_angle_segments must be a positive integer, '),
+    ('agent regions range',
+     lambda: agent.LocationRegions(angle_range_deg=-1),
+     ValueError, 'angle_range_deg must be a positive number, go'),
+    ('agent perception type',
+     lambda: agent.Perception(3, agent.LocationRegions()),
+     TypeError, 'features must be callable with an integer n_f'),
+    ('agent features type',
+     lambda: agent.SOMFeatures("som"),
+     TypeError, 'som must be a replica\\.som\\.SOM, got str'),
+    ('agent random actions',
+     lambda: agent.RandomPolicy(0),
+     ValueError, 'n_actions must be a positive integer, got 0'),
+    ('agent fixed rule',
+     lambda: agent.FixedPolicy(3),
+     TypeError, 'rule must be callable \\(state, obs, env\\) \\-> ac'),
+    ('agent learning type',
+     lambda: agent.LearningPolicy("q"),
+     TypeError, 'learner must be a QLearner, got str'),
+    ('agent load shape',
+     lambda: agent.QLearner(4, 3).load_state_dict(
+         dict(Q=np.zeros((2, 2)), N=np.zeros((2, 2)), trials=0)),
+     ValueError, 'checkpoint tables have shape \\(2, 2\\), expected'),
+    ('agent run_trials n',
+     lambda: agent.run_trials(None, None, agent.RandomPolicy(3), 0),
+     ValueError, 'n_trials must be a positive integer, got 0'),
+    ('agent run_trials every',
+     lambda: agent.run_trials(None, None, agent.RandomPolicy(3), 3, checkpoint_every=0),
+     ValueError, 'checkpoint_every must be a positive integer, '),
+    ('agent run_trials first',
+     lambda: agent.run_trials(None, None, agent.RandomPolicy(3), 3, first_trial=-1),
+     ValueError, 'first_trial must be a non\\-negative integer, g'),
+    ('agent run_trials perception',
+     lambda: agent.run_trials(None, 3, agent.RandomPolicy(3), 3),
+     TypeError, 'perception must be callable obs \\-> state or N'),
+    ('agent run_trials seed',
+     lambda: agent.run_trials(_Env(), None, agent.RandomPolicy(3), 3, seed=1.7),
+     TypeError, 'seed must be a non\\-negative int or a numpy\\.ra'),
+    ('scene peg',
+     lambda: Scene(peg="hexagon"),
+     ValueError, "unknown peg shape 'hexagon'; expected one of "),
+    ('scene depth',
+     lambda: Scene(hole_depth=0.05),
+     ValueError, 'hole_depth must lie in \\[0\\.005, 0\\.019\\] m \\(the '),
+    ('scene reach',
+     lambda: Scene(hole_xy=(0.9, 0.0)),
+     ValueError, "hole_xy \\(0\\.9, 0\\.0\\) is outside the arm's comfo"),
+    ('scene friction',
+     lambda: Scene(friction=3.0),
+     ValueError, 'friction must lie in \\[0, 2\\], got 3\\.0'),
+    ('scene edge',
+     lambda: Scene(edge_break=0.01),
+     ValueError, 'edge_break must lie in \\[0, 2\\] mm, got 0\\.01 m'),
+    ('scene grasp',
+     lambda: Scene(grasp_stiffness=0.0),
+     ValueError, 'grasp_stiffness must lie in \\[0\\.1, 1000\\] N m/r'),
+    ('scene timestep divide',
+     lambda: Scene(timestep=0.0017),
+     ValueError, 'timestep 0\\.0017 must divide the control perio'),
+    ('scene timestep long',
+     lambda: Scene(timestep=1/140),
+     ValueError, 'timestep 0\\.007142857142857143 s is too long f'),
+    ('scene timeconst',
+     lambda: Scene(contact_timeconst=0.001),
+     ValueError, 'contact_timeconst 0\\.001 must be at least twic'),
+    ('scene peg size',
+     lambda: Scene(peg_size=0.03),
+     ValueError, 'the cylinder peg \\(30\\.00 mm\\) does not fit its '),
+    ('control thresholds',
+     lambda: ControlParams(contact_gained=-0.01),
+     ValueError, 'thresholds must satisfy force_setpoint < cont'),
+    ('control gain',
+     lambda: ControlParams(tangential_gain=-1.0),
+     ValueError, 'tangential_gain and rotational_gain must be n'),
+    ('control cycles 0',
+     lambda: ControlParams(sense_cycles=0),
+     ValueError, 'sense_cycles must be at least 1'),
+    ('control step',
+     lambda: ControlParams(step_length=0.0),
+     ValueError, 'step_length must be positive'),
+    ('env render size',
+     lambda: PegInHoleEnv(render_width=0),
+     ValueError, 'render_width must be an integer in \\[1, 1280\\],'),
+    ('env render view',
+     lambda: PegInHoleEnv(render_view="top"),
+     ValueError, "render_view must be one of \\['arm', 'gripper',"),
+]
+
+
+_ENV = []
+
+
+def _cell_env():
+    if not _ENV:
+        _ENV.append(PegInHoleEnv(peg="cylinder", timeout=1.0))
+    return _ENV[0]
+
+
+def _stepped(action):
+    env = _cell_env()
+    env.reset(seed=0, options={"offset": (0.002, 0.0)})
+    return env.step(action)
+
+
+MORE += [
+    ("env step action 8 on the cylinder", lambda: _stepped(8), ValueError,
+     r"action must be an integer in \[0, 8\)"),
+    ("env step action -1", lambda: _stepped(-1), ValueError, "action must be an integer"),
+    ("env step float action", lambda: _stepped(1.0), ValueError, "action must be an integer"),
+    ("env reset option", lambda: _cell_env().reset(seed=0, options={"yaw": 1.0}), ValueError,
+     "unknown reset options"),
+    ("env reset seed -1", lambda: _cell_env().reset(seed=-1), ValueError,
+     "non-negative int"),
+    ("env reset seed float", lambda: _cell_env().reset(seed=0.5), TypeError, "seed"),
+    ("figure id", lambda: __import__("replica.figures", fromlist=["x"]).save(
+        None, "../x", run=__import__("replica.figures", fromlist=["x"]).BookRun(
+            "ch03_x", "smoke", 0, out="/tmp/replica-bad-input")), ValueError,
+     "artifact_id must look like"),
+]
+
+
+@pytest.mark.parametrize(("call", "exc", "phrase"), [c[1:] for c in MORE],
+                         ids=[c[0] for c in MORE])
+def test_more_bad_input_gives_a_clear_error(call, exc, phrase):
     with pytest.raises(exc, match=phrase):
         call()

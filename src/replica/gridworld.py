@@ -148,6 +148,10 @@ def move(mapping: SensorMapping, x: int, y: int, action: int) -> tuple[int, int]
     """The cell reached from ``(x, y)`` by ``action`` (0-7); off the grid the agent stays."""
     if not 0 <= action < 8:
         raise ValueError(f"action must be in 0..7, got {action}")
+    for name, v in (("x", x), ("y", y)):
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or not (
+                0 <= v < mapping.size):
+            raise ValueError(f"{name} must be a cell index in 0..{mapping.size - 1}, got {v!r}")
     nx, ny = _move(x, y, action, mapping.size)
     return int(nx), int(ny)
 

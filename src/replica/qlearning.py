@@ -81,6 +81,8 @@ def learning_rate(alpha0: float, tau: float, n) -> np.ndarray:
 
 def temperatures(t_max: float, t_min: float, beta: float, n: int) -> np.ndarray:
     """Eq. 3.18: the temperatures of trials 0..n-1, ``T(0) = Tmax``."""
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
+        raise ValueError(f"n must be a non-negative int (a number of trials), got {n!r}")
     k = np.arange(n)
     return t_min + (t_max - t_min) * beta**k
 
@@ -101,6 +103,9 @@ def boltzmann_probabilities(q, temperature: float) -> np.ndarray:
 
 def current_symbol_table(n_symbols: int, n_actions: int = N_ACTIONS) -> tuple[np.ndarray, int]:
     """The tracker whose state is the current symbol: ``(table, initial state)``."""
+    for name, v in (("n_symbols", n_symbols), ("n_actions", n_actions)):
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
+            raise ValueError(f"{name} must be a positive int, got {v!r}")
     n_inputs = (n_actions + 1) * n_symbols
     row = np.arange(n_inputs, dtype=np.int32) % n_symbols
     return np.tile(row, (n_symbols, 1)), 0
