@@ -323,13 +323,6 @@ CASES += [
 ]
 
 
-@pytest.mark.parametrize(("call", "exc", "phrase"), [c[1:] for c in CASES],
-                         ids=[c[0] for c in CASES])
-def test_bad_input_gives_a_clear_error(call, exc, phrase):
-    with pytest.raises(exc, match=phrase):
-        call()
-
-
 # ---------------------------------------------------------------------------- more entry points
 _XY = (np.random.default_rng(0).normal(size=(20, 2)), np.repeat([0, 1], 10))
 X, y = _XY
@@ -344,7 +337,7 @@ class _Env:
     scene = Scene()
 
 
-MORE = [
+CASES += [
     ('gw move action',
      lambda: gw.move(_m1(), 0, 0, 9),
      ValueError, 'action must be in 0\\.\\.7, got 9'),
@@ -592,7 +585,7 @@ def _stepped(action):
     return env.step(action)
 
 
-MORE += [
+CASES += [
     ("env step action 8 on the cylinder", lambda: _stepped(8), ValueError,
      r"action must be an integer in \[0, 8\)"),
     ("env step action -1", lambda: _stepped(-1), ValueError, "action must be an integer"),
@@ -609,8 +602,8 @@ MORE += [
 ]
 
 
-@pytest.mark.parametrize(("call", "exc", "phrase"), [c[1:] for c in MORE],
-                         ids=[c[0] for c in MORE])
-def test_more_bad_input_gives_a_clear_error(call, exc, phrase):
+@pytest.mark.parametrize(("call", "exc", "phrase"), [c[1:] for c in CASES],
+                         ids=[c[0] for c in CASES])
+def test_bad_input_gives_a_clear_error(call, exc, phrase):
     with pytest.raises(exc, match=phrase):
         call()

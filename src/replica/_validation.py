@@ -50,3 +50,18 @@ def check_seed_key(seed, name: str = "seed") -> list[int]:
     if not items:
         raise ValueError(f"{name} must be a non-negative int or a non-empty sequence of them")
     return [check_seed(s, name) for s in items]
+
+
+def check_classifier_fit(est, X, y):
+    """``(X, y, classes, y_index)`` for a classifier's ``fit``: scikit-learn's checks of ``X``
+    and ``y`` together (setting ``n_features_in_``), discrete targets, at least two classes."""
+    from sklearn.utils.multiclass import check_classification_targets
+    from sklearn.utils.validation import validate_data
+
+    X, y = validate_data(est, X, y, dtype=np.float64)
+    check_classification_targets(y)
+    classes, y_index = np.unique(y, return_inverse=True)
+    if len(classes) < 2:
+        raise ValueError(f"y holds 1 class ({classes.tolist()[0]!r}); a classifier needs "
+                         "at least 2")
+    return X, y, classes, y_index.astype(np.int64)

@@ -46,27 +46,15 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.neural_network import MLPClassifier
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
-from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ._som_kernels import _winner
-from ._validation import check_random_state
+from ._validation import check_classifier_fit, check_random_state
 
 __all__ = ["LVQ1Classifier", "backprop_classifier"]
 
 
 # ---------------------------------------------------------------------- shared checks
-def _check_Xy(est, X, y):
-    """``(X, classes, y_index)`` validated together; ``y`` must have >= 2 distinct labels."""
-    X, y = validate_data(est, X, y, dtype=np.float64)
-    check_classification_targets(y)
-    classes, y_index = np.unique(y, return_inverse=True)
-    if len(classes) < 2:
-        raise ValueError(f"y holds 1 class ({classes.tolist()[0]!r}); a classifier needs "
-                         "at least 2")
-    return X, classes, y_index.astype(np.int64)
-
-
 def _check_predict_X(est, X):
     check_is_fitted(est, "codebook_")
     return validate_data(est, X, reset=False, dtype=np.float64)
@@ -309,7 +297,7 @@ class LVQ1Classifier(ClassifierMixin, BaseEstimator):
     def fit(self, X, y) -> LVQ1Classifier:
         """Initialise the codebook from class samples, then run ``n_steps_`` LVQ1 steps."""
         self._validate()
-        X, classes, y_index = _check_Xy(self, X, y)
+        X, _, classes, y_index = check_classifier_fit(self, X, y)
         rng = check_random_state(self.random_state)
         counts = np.bincount(y_index, minlength=len(classes))
         per = self._per_class(counts, X.shape[1])

@@ -38,7 +38,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from .figures import BookRun, current, project_root
+from .figures import BookRun, current, project_root, read_manifest
 
 __all__ = ["record", "assume", "control", "thesis_claims", "claim_tiers", "verdict",
            "build_ledger", "write_reproduction", "tier_summary", "TIERS", "VERDICTS"]
@@ -328,10 +328,10 @@ def results_paragraph(ledger: pd.DataFrame) -> list[str]:
 def run_statement(root: Path) -> list[str]:
     """The run behind the values: per notebook its mode, seed, commit, wall time and machine
     (from ``RUN.json``), and the software versions (from ``MANIFEST.json``)."""
-    log_path, manifest_path = root / "RUN.json", root / "MANIFEST.json"
+    log_path = root / "RUN.json"
     out = ["## The run", ""]
     log = json.loads(log_path.read_text()) if log_path.exists() else {}
-    manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    manifest = read_manifest(root / "MANIFEST.json")
     unlogged = {}
     for rec in manifest.values():
         if rec.get("notebook") not in log:

@@ -108,11 +108,10 @@ def begin(notebook: str, mode: str = "quick", seed: int = 0, params: dict | None
     _current.chapter_dir.mkdir(parents=True, exist_ok=True)
     (_current.out / "claims" / f"{notebook}.json").unlink(missing_ok=True)
     manifest = _current.out / "MANIFEST.json"
-    if manifest.exists():
-        entries = json.loads(manifest.read_text())
-        kept = {k: v for k, v in entries.items() if v.get("notebook") != notebook}
-        if len(kept) != len(entries):
-            manifest.write_text(json.dumps(kept, indent=1) + "\n")
+    entries = read_manifest(manifest)
+    kept = {k: v for k, v in entries.items() if v.get("notebook") != notebook}
+    if len(kept) != len(entries):
+        write_manifest(manifest, kept)
     return _current
 
 
@@ -149,10 +148,24 @@ def save(obj, artifact_id: str, *, run: BookRun | None = None, index: bool = Fal
     return path
 
 
+def read_manifest(path: str | os.PathLike) -> dict:
+    """The provenance records of ``MANIFEST.json`` (empty when there is none)."""
+    path = Path(path)
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def write_manifest(path: str | os.PathLike, entries: dict) -> None:
+    """Write ``entries`` as ``MANIFEST.json``, sorted by file, in one rename."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(dict(sorted(entries.items())), indent=1) + "\n")
+    os.replace(tmp, path)
+
+
 def _update_manifest(path: Path, key: str, record: dict) -> None:
-    manifest = json.loads(path.read_text()) if path.exists() else {}
+    manifest = read_manifest(path)
     manifest[key] = record
-    path.write_text(json.dumps(dict(sorted(manifest.items())), indent=1) + "\n")
+    write_manifest(path, manifest)
 
 
 def _jsonable(obj):

@@ -21,10 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
-from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from ._validation import check_random_state
+from ._validation import check_classifier_fit, check_random_state
 from .som import SOM, labels_from_hits
 
 LABELINGS = ("joint", "separate")
@@ -96,12 +95,7 @@ class MultiSOMClassifier(ClassifierMixin, BaseEstimator):
         """Split ``(X, y)`` by class, train one SOM on each subset, then label the units."""
         if self.labeling not in LABELINGS:
             raise ValueError(f"labeling must be one of {LABELINGS}, got {self.labeling!r}")
-        X, y = validate_data(self, X, y, dtype=np.float64)
-        check_classification_targets(y)
-        classes, yi = np.unique(y, return_inverse=True)
-        if len(classes) < 2:
-            raise ValueError(f"y holds 1 class ({classes.tolist()[0]!r}); a classifier needs "
-                         "at least 2")
+        X, y, classes, yi = check_classifier_fit(self, X, y)
         rng = check_random_state(self.random_state)
         seeds = rng.spawn(len(classes))
         self.classes_ = classes

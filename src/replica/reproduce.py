@@ -32,7 +32,7 @@ from pathlib import Path
 
 from .claims import build_ledger, summary_markdown, update_readme_summary, write_reproduction
 from .experiments import scheduler_address
-from .figures import MODES, figures_root, project_root
+from .figures import MODES, figures_root, project_root, read_manifest, write_manifest
 
 __all__ = ["chapters", "run_notebook", "staging_dir", "promote", "log_run", "machine", "main"]
 
@@ -110,10 +110,8 @@ def promote(staged: Path, froot: Path, notebook: str) -> None:
     entries stay)."""
     staged, froot = Path(staged), Path(froot)
     froot.mkdir(parents=True, exist_ok=True)
-    manifest = froot / "MANIFEST.json"
-    entries = json.loads(manifest.read_text()) if manifest.exists() else {}
-    new = json.loads((staged / "MANIFEST.json").read_text()) \
-        if (staged / "MANIFEST.json").exists() else {}
+    entries = read_manifest(froot / "MANIFEST.json")
+    new = read_manifest(staged / "MANIFEST.json")
     for chapter in sorted(p for p in staged.glob("ch[0-9]*") if p.is_dir()):
         target = froot / chapter.name
         old = froot / f".{chapter.name}.old"
@@ -128,9 +126,7 @@ def promote(staged: Path, froot: Path, notebook: str) -> None:
         os.replace(records, froot / "claims" / records.name)
     kept = {k: v for k, v in entries.items() if v.get("notebook") != notebook}
     kept.update(new)
-    tmp = froot / "MANIFEST.json.tmp"
-    tmp.write_text(json.dumps(dict(sorted(kept.items())), indent=1) + "\n")
-    os.replace(tmp, manifest)
+    write_manifest(froot / "MANIFEST.json", kept)
 
 
 def machine() -> dict:
