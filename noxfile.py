@@ -2,7 +2,7 @@
 
     nox -s tests                                  # unit tests + smoke run of every notebook
     nox -s reproduce -- [smoke|quick|full] [ch03 ...]   # regenerate the book (default: full)
-    nox -s book -- [smoke|quick|full]             # offline HTML site of the executed book
+    nox -s book -- [smoke|quick|full] [--check]   # offline HTML site of the executed book
     nox -s bench                                  # speed figures (never asserted as times)
     nox -s lint                                   # ruff
 """
@@ -38,34 +38,46 @@ def reproduce(session):
                 env={"REPLICA_PROJECT_ROOT": os.getcwd()})
 
 
+def _pins(*names: str, extra: str | None = None) -> list[str]:
+    """The pinned requirements of pyproject.toml: the named core dependencies and an extra."""
+    import tomllib
+
+    project = tomllib.loads(Path("pyproject.toml").read_text())["project"]
+    core = [r for r in project["dependencies"] if r.split("==")[0] in names]
+    return core + (project["optional-dependencies"][extra] if extra else [])
+
+
 @nox.session(python=PYTHON)
 def book(session):
-    """Build the offline HTML book (Sphinx + myst-nb) from the executed notebooks.
+    """Build the offline HTML book (Sphinx + myst-nb) from executed notebooks: build/site/.
 
-    Argument after ``--``: the mode whose executed notebooks to use (default full). They come
-    from ``nox -s reproduce -- <mode>``, which this session never starts by itself (a full run
-    takes hours); a notebook missing from ``build/book/<mode>/`` is an error. Only notebooks
-    that ran to the end are there (runs are staged). Output: build/site/.
+    Arguments after ``--``: the mode (default full) and ``--check``. Full builds from the
+    committed full run's notebooks (``figures/notebooks/``) and executes nothing; smoke and
+    quick execute that mode first (``--no-run``: use the last run's notebooks). ``--check``
+    opens every page in headless Chromium (installing Debian's chromium and chromium-driver
+    when missing) and checks what a reader sees; screenshots go to build/site-screenshots/.
     """
-    mode = session.posargs[0] if session.posargs else "full"
-    if mode not in ("smoke", "quick", "full"):
-        session.error(f"mode must be smoke, quick or full, got {mode!r}")
-    executed = Path("build") / "book" / mode
-    sources = sorted(p.stem for p in Path("book").glob("ch[0-9][0-9]_*.py"))
-    missing = [name for name in sources if not (executed / f"{name}.ipynb").exists()]
-    if missing:
-        session.error(f"no executed notebook in {executed} for {missing}: run "
-                      f"'nox -s reproduce -- {mode}' first (full takes hours; quick minutes)")
-    session.install("-e", ".[book,site]")
-    src = Path("build") / "site-src"
-    shutil.rmtree(src, ignore_errors=True)
-    src.mkdir(parents=True)
-    for f in ("index.md", "conf.py"):
-        shutil.copy(Path("book") / f, src / f)
-    for nb in executed.glob("ch*.ipynb"):
-        shutil.copy(nb, src / nb.name)
-    session.run("sphinx-build", "-q", "-b", "html", str(src), "build/site")
-    session.log(f"book site: {Path('build/site/index.html').resolve()}")
+    args = list(session.posargs)
+    check = "--check" in args
+    no_run = "--no-run" in args
+    args = [a for a in args if a not in ("--check", "--no-run")]
+    mode = args[0] if args else "full"
+    if mode not in ("smoke", "quick", "full") or len(args) > 1:
+        session.error(f"usage: nox -s book -- [smoke|quick|full] [--check] [--no-run], got "
+                      f"{session.posargs}")
+    if mode != "full" and not no_run:
+        session.install("-e", ".[book]")
+        session.run("python", "-m", "replica.reproduce", mode,
+                    env={"REPLICA_PROJECT_ROOT": os.getcwd()})
+    else:
+        # the site needs the ledger and the site tools only, not the simulation stack
+        session.install("--no-deps", "-e", ".")
+        session.install(*_pins("pandas", "gymnasium", extra="site"))
+    if check and not (shutil.which("chromium") and shutil.which("chromedriver")):
+        session.run("apt-get", "install", "-y", "-q", "chromium", "chromium-driver",
+                    external=True)
+    session.run("python", "-m", "replica.site", mode, *(["--check"] if check else []),
+                env={"REPLICA_PROJECT_ROOT": os.getcwd()})
 
 
 @nox.session(python=PYTHON)

@@ -22,7 +22,7 @@
 mode: str = "quick"
 seed: int = 0
 
-# %%
+# %% tags=["hide-input"]
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -36,7 +36,7 @@ run = replica.figures.begin(
     params={"scale": ch3.scale(mode).__dict__, "schedule": ch3.SCHEDULE,
             "map_side": ch3.MAP_SIDE})
 thesis = claims.thesis_claims().set_index("id")
-print(f"mode={mode} seed={seed} -> {run.out}")
+print(f"mode={mode} seed={seed}")
 
 # %% [markdown]
 # ## Assumptions
@@ -45,8 +45,8 @@ print(f"mode={mode} seed={seed} -> {run.out}")
 # radius schedules, the sample order, nor the size of the single calibrated SOM in Table 3.1.
 # The replica fixes them once for the whole chapter:
 
-# %%
-for text in [
+# %% tags=["remove-input"]
+display(claims.assume(
     "SOM training schedules are not printed in chapter 3: every map is trained in two SOM_PAK "
     "phases with the recipe the thesis prints for its maps of chapters 4 and 5 (ordering over "
     "1/11 of the steps, alpha 0.2, radius the shorter side of the map; fine tuning over the "
@@ -72,15 +72,14 @@ for text in [
     "the original files (104 / 104 patterns) for the claims; stratified random halves are run "
     "beside it as a check; the 12x6 single SOM is trained 500 epochs too.",
     "Vowel: the single 100-unit SOM is a 10x10 map trained 2200 epochs on all 528 frames.",
-]:
-    claims.assume(text)
+))
 
 # %% [markdown]
 # Where a full run of the replica deviates from the thesis, the reason is written once here and
 # carried into the claim's note (and so into `REPRODUCTION.md`); the discussion at the end of
 # the notebook sets the numbers side by side.
 
-# %%
+# %% tags=["remove-input"]
 WHY = {
     "c3.1-lvq-easy-d4": "plain LVQ1 with 5d codebooks stays 2-4 points above the cited LVQ at "
     "d = 4 and 6 whatever its length (5-200 epochs) or start; Kohonen et al. tuned theirs, and "
@@ -299,7 +298,7 @@ from replica.experiments import ch3_automata as ch35
 
 sc35 = ch35.scale(mode)
 maps = gridworld.load_mappings()
-for text in [
+display(claims.assume(
     "Fig. 3.7's mappings are not printed: they were designed from the text (data/"
     "gridworld_mappings.json). Mapping 1: a ring F around the goal and nine sectors C, A, B, D, "
     "E, D, C, A, B (10 regions, 6 symbols) admitting the walk of Fig. 3.6. Mapping 2: each symbol A-D on "
@@ -319,8 +318,7 @@ for text in [
     "online backpropagation with momentum truncated at one step; MSE is the squared error "
     "summed over the outputs, averaged over patterns. Fig. 3.14 uses 5 and 7 intervals (the "
     "thesis does not say which 'other' FSAs it shows).",
-]:
-    claims.assume(text)
+))
 
 # %% [markdown]
 # ## Fig. 3.5 — Boltzmann action probabilities
@@ -521,6 +519,6 @@ sizes
 # of three runs. The table of conditions adds a memory without an automaton, a window of the
 # last symbols *and actions*.
 
-# %%
+# %% tags=["remove-input"]
 ledger = claims.build_ledger(run.out)
-ledger[ledger.id.str.startswith("c3.")][["id", "thesis", "replica", "tolerance", "verdict"]]
+claims.ledger_markdown(ledger, "c3.")

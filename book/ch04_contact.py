@@ -16,7 +16,7 @@
 mode: str = "quick"
 seed: int = 0
 
-# %%
+# %% tags=["hide-input"]
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -29,10 +29,10 @@ run = replica.figures.begin("ch04_contact", mode=mode, seed=seed,
                             params={"scale": ch4.scale(mode).__dict__})
 thesis = claims.thesis_claims().set_index("id")
 task = peg2d.PegHole(clearance=0.01)
-print(f"mode={mode} seed={seed} -> {run.out}")
+print(f"mode={mode} seed={seed}")
 
-# %%
-for text in [
+# %% tags=["remove-input"]
+display(claims.assume(
     "Fig. 4.2 is not printed: the six contact states are read from Sect. 4.3 and the contact "
     "constraints of Sect. 4.5 (replica.peg2d's docstring gives each construction).",
     "Lengths are in peg widths (peg 1 x 2); the torque is that of the unit-normalised force "
@@ -50,10 +50,9 @@ for text in [
     "phase (eta 0.001, r 5) from the first map's codebook.",
     "Collective output (Table 4.11): the new map at mu = 0.8 and the first map at mu = 0.2, "
     "sigma = 0.2.",
-]:
-    claims.assume(text)
+))
 
-# %%
+# %% tags=["remove-input"]
 WHY_P1P4 = ("the angle input does separate p1 from p4*, but without it they share fewer "
             "winners than the thesis's 'almost the same units': the replica's p1 force is "
             "exactly axial while p4*'s is tilted by the peg angle")
@@ -200,7 +199,7 @@ summary.round(1)
 # %% [markdown]
 # ### Claims of Sects. 4.3.2-4.3.5
 
-# %%
+# %% tags=["remove-input"]
 WHY = {
     "c4.3-t4.1-p1": "the total is the thesis's, its split over the states is not: in the "
     "replica's contact model p1 (a hole corner under the outer half of the bottom face) is "
@@ -276,23 +275,23 @@ claims.record("c4.3-order-collective-no-unknown",
 from replica import qualitative as q
 from replica.experiments import ch4_planner as ch45
 
-claims.assume("Sect. 4.5: the regions S0-S6 are not printed; they are reconstructed from the "
+display(claims.assume("Sect. 4.5: the regions S0-S6 are not printed; they are reconstructed from the "
               "text and Table 4.14 (replica.qualitative's docstring). The plans of Figs. 4.35 "
               "and 4.39 are not printed either; they are read from Sects. 4.5.2-4.5.5 "
-              "(replica.qualitative_plan's docstring).")
-claims.assume("Sect. 4.5 prints no dimension of the planner's task: the peg is 1 x 2 (Sect. "
+              "(replica.qualitative_plan's docstring)."))
+display(claims.assume("Sect. 4.5 prints no dimension of the planner's task: the peg is 1 x 2 (Sect. "
               "4.3's 'the height of the peg is twice its width') in a hole of width 1.1 (9.1% "
               "clearance, the replica's choice; Sect. 4.3's 1% is the only clearance the chapter "
               "prints for its 2-D peg); its force sensor is the chapter's with that clearance, "
               "reactions from 2 to 5 kgf while the arm presses (the readings near 0 kgf of "
-              "Table 4.15 are not separable).")
-claims.assume("Sect. 4.5 does not bound a run's length: a simulated run stops after "
+              "Table 4.15 are not separable)."))
+display(claims.assume("Sect. 4.5 does not bound a run's length: a simulated run stops after "
               f"{ch45.MAX_ACTIONS} plan actions (the example of Sect. 4.5.3 passes 25 states, "
               "24 transitions). The "
               "perception-based plan's claim is judged on the starts left of the hole "
               "(x0 < -Wh/2, region S0; Sect. 4.5.6: 'the peg, however, must be located at the "
               "left side of the hole at the beginning'); table ch4.5-sensitivity gives the c4.5 "
-              "claims' quantities for other clearances and caps.")
+              "claims' quantities for other clearances and caps."))
 task = ch45.TASK
 replica.figures.save(q.figure_4_31(task), "fig4.31")
 replica.figures.save(q.figure_4_32(task), "fig4.32")
@@ -370,10 +369,10 @@ print(res.sequence())
 # %%
 from replica import qualitative_sensor as qs
 
-claims.assume("Sect. 4.5.4 gives neither the clearance, the map's lattice nor its schedule: "
+display(claims.assume("Sect. 4.5.4 gives neither the clearance, the map's lattice nor its schedule: "
               "clearance 1%, hexagonal bubble 10x10, 20 epochs (1/11 ordering, alpha 0.2, "
               "radius 10; tuning alpha 0.04, radius 3); the torque is taken about the sensor "
-              "at the middle of the top edge; reactions uniform in [0, 5] kgf.")
+              "at the middle of the top edge; reactions uniform in [0, 5] kgf."))
 replica.figures.save(qs.figure_4_37(qs.ForceSensor()), "fig4.37")
 replica.figures.save(qs.table_4_14(), "tab4.14")
 t415 = ch4.table_4_15(mode, seed)
@@ -543,10 +542,9 @@ sens.round(2)
 # the readings themselves and the map identifies about 70% of them (thesis 98%); with
 # reactions of at least 2 kgf about 90%.
 
-# %%
+# %% tags=["remove-input"]
 ledger = claims.build_ledger(run.out)
-ledger[ledger.id.str.startswith(("c4.3", "c4.5"))][["id", "thesis", "replica", "tolerance",
-                                                   "verdict"]]
+claims.ledger_markdown(ledger, ("c4.3", "c4.5"))
 
 # %% [markdown]
 # ## Sect. 4.4: tool insertion in a flexible manufacturing cell (simulated stand-in)
@@ -568,7 +566,7 @@ ledger[ledger.id.str.startswith(("c4.3", "c4.5"))][["id", "thesis", "replica", "
 from replica import fms
 from replica.experiments import ch4_fms
 
-for text in [
+display(claims.assume(
     "Sect. 4.4 (FMS): the insertions are simulated (replica.fms), not the thesis's recordings; "
     "geometry, springs, masses, speeds and thresholds are this model's choices (fms module "
     "docstring).",
@@ -589,8 +587,7 @@ for text in [
     "Sect. 4.4: 'told from a correct insertion within the first few samples' is read as: a "
     "nearest-trajectory classifier on the 22x15 map stops answering 0 mm within 5 samples "
     "after the contact (a tenth of the pallet's 55) in every test run.",
-]:
-    claims.assume(text)
+))
 
 # %% [markdown]
 # ### Fig. 4.23: the sensor signals of insertions in the machining centre
@@ -758,6 +755,6 @@ pal["unknown"].round(1)
 # OX error that lifts the tool (rather than pushing it into the plate) changes nothing the
 # sensor can see. Numbers here describe the model, not the thesis's cell.
 
-# %%
+# %% tags=["remove-input"]
 ledger = claims.build_ledger(run.out)
-ledger[ledger.id.str.startswith("c4.4")][["id", "thesis", "replica", "verdict", "note"]]
+claims.ledger_markdown(ledger, "c4.4")

@@ -18,7 +18,7 @@
 mode: str = "quick"
 seed: int = 0
 
-# %%
+# %% tags=["hide-input"]
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -33,10 +33,10 @@ run = replica.figures.begin("ch05_architecture", mode=mode, seed=seed,
                             params={"cell": ch5_cell.scale(mode).__dict__})
 thesis = claims.thesis_claims().set_index("id")
 control = ControlParams()
-print(f"mode={mode} seed={seed} -> {run.out}")
+print(f"mode={mode} seed={seed}")
 
-# %%
-for text in [
+# %% tags=["remove-input"]
+display(claims.assume(
     "The Zebra ZERO's dimensions, masses and joint limits are not published in the thesis; "
     "link lengths come from a hobbyist's model of the arm and the rest are estimates "
     "(src/replica/zebra/assets/README.md lists each value and its source).",
@@ -60,8 +60,7 @@ for text in [
     "pegs have no sharp edges); the holes are chamferless, as in the thesis.",
     "Torques are about the sensor's origin, 114 mm above the peg tip, in tool axes (z along "
     "the peg, away from the flange), so pressing down reads Fz < 0 as in the thesis.",
-]:
-    claims.assume(text)
+))
 
 WHY = {
     "c5.2-butter-a": "scipy's design (bilinear with prewarping) gives a1 = -1.74725, which "
@@ -255,9 +254,9 @@ replica.figures.save(fig, "figA.1")
 # temperature of 75. Each experiment is a function of `replica.experiments.ch5`; they run
 # first, all together, on two worker processes, and are cached under `build/cache/ch5/`.
 
-# %%
+# %% tags=["remove-input"]
 sc5 = ch5.scale(mode)
-for text in [
+display(claims.assume(
     "Chapter 5 gives Tmax = 75 and no other schedule parameter: alpha0 = 0.5, tau = 300, "
     "Tmin = 0.5 and beta = 0.992 per trial are chapter 3's (Sect. 3.5.3), and the learning "
     "rate follows chapter 3's Eq. 3.16 per state-action pair (chapter 5 says Eq. 3.18 without "
@@ -295,8 +294,7 @@ for text in [
     f"{sc5.long_trials} per controller up to {sc5.long_timeout:.0f} s and "
     f"{sc5.cyl_long_trials} up to {sc5.cyl_long_timeout:.0f} s for the cylinder; transfer "
     f"tests {sc5.cyl_transfer_trials}, retraining {sc5.cyl_retrain_trials}.",
-]:
-    claims.assume(text)
+))
 
 tasks = ch5.run_all(mode, seed, workers=2, progress=False)
 # the wall times are the run's log (beside the cache), not a result: they differ run to run
@@ -510,6 +508,22 @@ for info_row in info[(info.source == "unit x region") & (info.variant == "model"
 display(oracle.round(1), markov.round(1), coverage.round(2))
 
 # %% [markdown]
+# Which missing fact stops the square's learner? The 2 x 2 ablation of its state: the
+# position part (SOM unit x xy region, or the true octant towards the hole) times the yaw part
+# (the thesis's angle segment of the accumulated rotation, or the true sign of the yaw error),
+# the same learner, cell and trial count as the Markov control. The thesis's state is the
+# chapter's learning run cut to that count.
+
+# %%
+ablation = diag.ablation_table("square", mode, seed, within=sc5.poly_timeout)
+replica.figures.save(ablation, "ch5.3-ablation-square")
+for a in ablation.itertuples(index=False):
+    claims.control(f"square learner, {a.state} ({a.position} position, {a.yaw} yaw): last "
+                   f"{min(300, a.trials)} of {a.trials} trials within 30 s (%)",
+                   round(a[6], 1), note=f"{a.states} states")
+ablation.round(2)
+
+# %% [markdown]
 # Does learning help the easy starts and the hard ones alike? Success by the start's yaw error
 # per block of the square's and the triangle's learning runs.
 
@@ -550,7 +564,7 @@ comparison.round(1)
 # with a Markov state, and the coverage table how far each table is from drained. The
 # explanations of the claims below quote those numbers.
 
-# %%
+# %% tags=["remove-input"]
 def _why_poly(peg):
     rows = info[(info.peg == peg) & (info.variant == "model")
                 & (info.source == "unit x region")].set_index("target")
@@ -562,8 +576,10 @@ def _why_poly(peg):
             f"(plug-in estimates); the oracle policy inserts "
             f"{oracle.set_index('peg').loc[peg, 'within 30 s (%)']:.0f}% within 30 s and "
             f"the same learner on a Markov state ends at {mk:.0f}% (square), so the limit is "
-            "what the perceived state tells, not the actions, the physics or the learner "
-            "(see 'Why it learns')")
+            "what the perceived state tells, not the actions, the physics or the learner; "
+            "in the square's ablation at " + f"{int(ablation.trials.max())} trials the "
+            + ", ".join(f"{a.state} ends at {a[6]:.0f}%" for a in ablation.itertuples(index=False))
+            + " (see 'Why it learns')")
 
 
 cyl = ("the simulated cylinder learns more slowly than the real one and ends below it (see the "
@@ -617,4 +633,4 @@ for cid, value in values.items():
     claims.record(cid, v, note=notes.get(cid, f"{mode} mode"), why=WHY5,
                   inconclusive=undecided.get(cid))
 ledger = claims.build_ledger(run.out)
-ledger[ledger.id.str.startswith("c5.")][["id", "thesis", "replica", "tolerance", "verdict"]]
+claims.ledger_markdown(ledger, "c5.")

@@ -232,3 +232,54 @@ def test_torque_map_shows_the_yaw_error_in_mz():
     assert (m.n_contacts > 0).all()
     neg, pos = m.sort_values("yaw").Mz.to_numpy()
     assert neg < -1e-3 < 1e-3 < pos
+
+
+class _UnitOfMz:
+    """Features: the sign of Mz (2 units)."""
+
+    n_features = 2
+
+    def __call__(self, t):
+        return int(t[2] > 0)
+
+
+def test_factored_state_swaps_one_part_for_the_truth(square_env):
+    """The 2 x 2 ablation: perceived x perceived partitions like the thesis's state, true x
+    true is the Markov state, and each mixed state takes its part from where it says."""
+    perception = Perception(_UnitOfMz(), LocationRegions(n_angle_segments=3))
+    obs, _ = square_env.reset(seed=3, options={"offset": (-0.002, 0.0), "yaw_error_deg": 5.0})
+    obs = dict(obs)
+    obs["torque"] = np.array([0.0, 0.0, 1.0])          # unit 1
+    obs["location"] = np.array([0.003, 0.0, 6.0])      # xy cell (ix 2, iy 1), angle segment 2
+    truth = D.OracleState(square_env)(obs)             # yaw row 2, octant 0
+    assert truth == 18
+    both = D.FactoredState(square_env, perception, "perceived", "perceived")
+    assert both.n_states == perception.n_states == 2 * 9 * 3
+    pp = both(obs)
+    assert pp == 2 * 18 + (1 * 9 + 1 * 3 + 2)          # segment 2, unit 1, xy 5
+    yaw = D.FactoredState(square_env, perception, "perceived", "true")
+    assert yaw.n_states == 54 and yaw(obs) == 2 * 18 + 14
+    pos = D.FactoredState(square_env, perception, "true", "perceived")
+    assert pos.n_states == 27 and pos(obs) == 2 * 9 + 0
+    markov = D.FactoredState(square_env, perception, "true", "true")
+    assert markov.n_states == 27 and markov(obs) == truth
+    # the perceived x perceived numbering is a relabelling of the thesis's state
+    states = set()
+    for unit_z in (-1.0, 1.0):
+        for loc in ([0.003, 0.0, 6.0], [-0.003, 0.001, -6.0], [0.0, 0.0, 0.0]):
+            o = {**obs, "torque": np.array([0.0, 0.0, unit_z]), "location": np.array(loc)}
+            states.add((perception(o), both(o)))
+    assert len({a for a, _ in states}) == len({b for _, b in states}) == len(states)
+
+
+def test_factored_state_refuses_what_it_cannot_build(square_env):
+    flat = Perception(_UnitOfMz(), LocationRegions(n_angle_segments=1))
+    with pytest.raises(ValueError, match="angle segments"):
+        D.FactoredState(square_env, flat)
+    p3 = Perception(_UnitOfMz(), LocationRegions(n_angle_segments=3))
+    with pytest.raises(ValueError, match="position must be 'perceived' or 'true'"):
+        D.FactoredState(square_env, p3, position="oracle")
+    with pytest.raises(ValueError, match="unknown ablation"):
+        D.ablation_run("square", "true everything", "smoke")
+    with pytest.raises(ValueError, match="square and the triangle"):
+        D.ablation_run("cylinder", "true octant", "smoke")

@@ -41,7 +41,8 @@ import pandas as pd
 from .figures import BookRun, current, project_root, read_manifest
 
 __all__ = ["record", "assume", "control", "thesis_claims", "claim_tiers", "verdict",
-           "build_ledger", "write_reproduction", "tier_summary", "TIERS", "VERDICTS"]
+           "build_ledger", "write_reproduction", "tier_summary", "TIERS", "VERDICTS",
+           "ledger_markdown"]
 
 VERDICTS = ("reproduced", "deviates", "inconclusive", "not-run")
 TIERS = ("experiment", "printed value", "by construction", "calibrated", "lenient rule")
@@ -138,13 +139,22 @@ def record(claim_id: str, value, *, note: str = "", why: dict | None = None,
     _store(run, data)
 
 
-def assume(text: str, *, run: BookRun | None = None) -> None:
-    """Record an assumption of this notebook (listed in ``REPRODUCTION.md``)."""
+def assume(text: str, *more: str, run: BookRun | None = None):
+    """Record one or more assumptions of this notebook (listed in ``REPRODUCTION.md``).
+
+    Returns them as a Markdown list for the reader (``IPython.display.Markdown``; the plain
+    text outside IPython), so that a notebook cell can show its assumptions as prose."""
+    texts = (text, *more)
+    for t in texts:
+        if not (isinstance(t, str) and t.strip()):
+            raise ValueError(f"an assumption must be a non-empty string, got {t!r}")
     run = run or current()
     data = _load(run)
-    if text not in data["assumptions"]:
-        data["assumptions"].append(text)
+    for t in texts:
+        if t not in data["assumptions"]:
+            data["assumptions"].append(t)
     _store(run, data)
+    return _markdown("\n".join(f"- {t}" for t in texts))
 
 
 def control(name: str, value, *, note: str = "", run: BookRun | None = None) -> None:
@@ -162,6 +172,42 @@ def control(name: str, value, *, note: str = "", run: BookRun | None = None) -> 
     data.setdefault("controls", {})[name] = {"value": value, "mode": run.mode,
                                              "seed": run.seed, "note": note}
     _store(run, data)
+
+
+def ledger_markdown(ledger: pd.DataFrame, prefix):
+    """The claims whose ids start with ``prefix`` (a string such as ``"c3."`` or a tuple of
+    them) as a Markdown table for the reader: quantity, thesis value, the replica's,
+    tolerance, verdict and tier; then each deviation's explanation as a paragraph (an
+    ``IPython.display.Markdown``; the plain text outside IPython)."""
+    if isinstance(prefix, str):
+        prefix = (prefix,)
+    if not (isinstance(prefix, tuple) and prefix and all(isinstance(p, str) and p
+                                                          for p in prefix)):
+        raise TypeError(f"prefix must be a non-empty string or tuple of them, got {prefix!r}")
+    part = ledger[ledger["id"].str.startswith(prefix)]
+    if part.empty:
+        raise ValueError(f"the ledger has no claims whose id starts with {prefix}")
+    rows = ["| claim | quantity | thesis | replica | tol. | verdict | tier |",
+            "|---|---|---:|---:|---:|---|---|"]
+    for r in part.itertuples(index=False):
+        cells = [r.id, r.quantity, _short(str(r.thesis)), _short(str(r.replica)),
+                 str(r.tolerance), f"**{r.verdict}**", getattr(r, "tier", "")]
+        rows.append("| " + " | ".join(str(c).replace("|", "/") for c in cells) + " |")
+    explained = [f"- **{r.id}** ({r.verdict}): {r.note}" for r in part.itertuples(index=False)
+                 if r.verdict in ("deviates", "inconclusive") and r.note]
+    text = "\n".join(rows)
+    if explained:
+        text += "\n\nWhere the replica departs from the thesis, and why:\n\n" + \
+            "\n".join(explained)
+    return _markdown(text)
+
+
+def _markdown(text: str):
+    try:
+        from IPython.display import Markdown
+    except ImportError:
+        return text
+    return Markdown(text)
 
 
 def _is_number(text) -> bool:

@@ -12,6 +12,11 @@ and quick runs, so that tests and CI never overwrite the committed results. Ever
 the file and updates ``<root>/MANIFEST.json`` with its provenance: notebook, mode, seed,
 parameters, git commit, package versions and the file's sha256. PNG files carry no
 ``Software`` or date metadata, so the same numbers give the same bytes.
+
+Run inside a Jupyter kernel (a chapter notebook), :func:`save` also shows what it wrote, in
+the cell, under a caption: the artifact's thesis id and the thesis's caption
+(``data/thesis_captions.csv``) or the one passed. The figure is shown from the saved PNG and
+then closed, so it appears once; a table shows its first :data:`SHOW_ROWS` rows.
 """
 
 from __future__ import annotations
@@ -122,11 +127,15 @@ def current() -> BookRun:
     return _current
 
 
-def save(obj, artifact_id: str, *, run: BookRun | None = None, index: bool = False) -> Path:
+def save(obj, artifact_id: str, *, run: BookRun | None = None, index: bool = False,
+         caption: str | None = None, show: bool = True) -> Path:
     """Write a matplotlib figure as ``<id>.png`` or a pandas DataFrame as ``<id>.csv``.
 
     ``artifact_id`` is the thesis id (``"fig3.2"``, ``"tab3.1"``, ``"sonar"``). Returns the
     path written; the provenance record goes into ``MANIFEST.json`` beside the chapter folders.
+    In a Jupyter kernel and with ``show``, the artifact is also displayed under its id and
+    ``caption`` (default: the thesis's caption of that id, if any), and a saved figure is
+    closed.
     """
     run = run or current()
     if not re.fullmatch(r"[A-Za-z][\w.\-]*", artifact_id):
@@ -145,7 +154,85 @@ def save(obj, artifact_id: str, *, run: BookRun | None = None, index: bool = Fal
     record["file"] = str(path.relative_to(run.out))
     record["sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
     _update_manifest(run.out / "MANIFEST.json", record["file"], record)
+    if show and _in_kernel():
+        _show(obj, path, artifact_id, caption, index, record["file"])
     return path
+
+
+#: the output metadata key naming the saved file a displayed figure shows
+ARTIFACT_KEY = "replica_artifact"
+#: rows of a saved table shown in the notebook (the CSV keeps them all)
+SHOW_ROWS = 30
+#: widest a saved figure is shown (CSS pixels; the PNG keeps its full resolution)
+SHOW_WIDTH = 820
+
+
+def _in_kernel() -> bool:
+    """Whether this process is a Jupyter kernel (where display() reaches a notebook)."""
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return False
+    ip = get_ipython()
+    return ip is not None and "IPKernelApp" in getattr(ip, "config", {})
+
+
+def thesis_caption(artifact_id: str) -> str | None:
+    """The thesis's caption of a figure or table id (``data/thesis_captions.csv``), if any."""
+    return _captions().get(artifact_id)
+
+
+def _captions() -> dict:
+    global _CAPTIONS
+    if _CAPTIONS is None:
+        import csv
+        path = project_root() / "data" / "thesis_captions.csv"
+        # outside the project (a notebook of one's own) there are no thesis captions to add
+        if not path.is_file():
+            return {}
+        with open(path, newline="") as f:
+            _CAPTIONS = {r["id"]: r["caption"] for r in csv.DictReader(f)}
+    return _CAPTIONS
+
+
+_CAPTIONS: dict | None = None
+
+
+def _label(artifact_id: str) -> str:
+    m = re.fullmatch(r"(fig|tab|eq)(\w+\.\w+)", artifact_id)
+    if m:
+        return {"fig": "Fig.", "tab": "Table", "eq": "Eq."}[m.group(1)] + " " + m.group(2)
+    return artifact_id
+
+
+def _show(obj, path: Path, artifact_id: str, caption: str | None, index: bool,
+          file: str) -> None:
+    from IPython.display import HTML, Image, Markdown, display
+    text = caption if caption is not None else thesis_caption(artifact_id)
+    head = f"**{_label(artifact_id)}**" + (f" ({artifact_id})" if _label(artifact_id) !=
+                                            artifact_id else "")
+    display(Markdown(head + (f": {text}" if text else "")))
+    if hasattr(obj, "savefig"):
+        import matplotlib.pyplot as plt
+        width_px = obj.get_size_inches()[0] * 100
+        # the output names its file, so that a kept copy of the notebook can leave the image
+        # out and the site put it back (replica.reproduce, replica.site)
+        display(Image(filename=str(path), width=int(min(SHOW_WIDTH, width_px * 1.1))),
+                metadata={ARTIFACT_KEY: file})
+        plt.close(obj)
+    else:
+        shown = obj if index else obj.reset_index(drop=True)
+        more = len(obj) - SHOW_ROWS
+        html = shown.head(SHOW_ROWS).to_html(index=index, float_format=_fmt_float, border=0,
+                                             classes="replica-table")
+        display(HTML(html))
+        if more > 0:
+            display(Markdown(f"*First {SHOW_ROWS} of {len(obj)} rows; all of them in "
+                             f"`{path.parent.name}/{path.name}`.*"))
+
+
+def _fmt_float(v: float) -> str:
+    return f"{v:.4g}"
 
 
 def read_manifest(path: str | os.PathLike) -> dict:

@@ -34,7 +34,8 @@ from .claims import build_ledger, summary_markdown, update_readme_summary, write
 from .experiments import scheduler_address
 from .figures import MODES, figures_root, project_root, read_manifest, write_manifest
 
-__all__ = ["chapters", "run_notebook", "staging_dir", "promote", "log_run", "machine", "main"]
+__all__ = ["chapters", "run_notebook", "keep_notebook", "staging_dir", "promote", "log_run",
+           "machine", "main"]
 
 
 def chapters(root: Path | None = None) -> dict[str, Path]:
@@ -80,7 +81,7 @@ def run_notebook(source: Path, mode: str, seed: int = 0, root: Path | None = Non
     try:
         papermill.execute_notebook(str(src_ipynb), str(staged_nb), parameters={"mode": mode,
                                    "seed": seed}, cwd=str(root), kernel_name="python3",
-                                   progress_bar=False)
+                                   progress_bar={"desc": source.stem, "unit": "cell"})
     except BaseException as exc:
         raise RuntimeError(f"{source.name} failed in mode {mode}; the previous results and "
                            f"executed notebook are untouched, this run's partial output is in "
@@ -93,9 +94,30 @@ def run_notebook(source: Path, mode: str, seed: int = 0, root: Path | None = Non
                 os.environ[k] = v
         src_ipynb.unlink(missing_ok=True)
     promote(stage / "figures", figures_root(mode, root), source.stem)
+    keep_notebook(staged_nb, figures_root(mode, root) / "notebooks" / out.name)
     os.replace(staged_nb, out)
     shutil.rmtree(stage, ignore_errors=True)
     return out
+
+
+def keep_notebook(executed: Path, target: Path) -> Path:
+    """Keep an executed notebook beside the figures it produced (``<figures root>/notebooks``;
+    committed with ``figures/`` for full runs), the site's source. The PNG of every figure
+    that :func:`replica.figures.save` showed is left out (the output keeps the file's name,
+    under ``figures/``); :func:`replica.site.build_site` puts it back."""
+    from .figures import ARTIFACT_KEY
+    nb = json.loads(Path(executed).read_text())
+    for cell in nb.get("cells", []):
+        for out in cell.get("outputs", []):
+            name = out.get("metadata", {}).get(ARTIFACT_KEY)
+            if name and "image/png" in out.get("data", {}):
+                del out["data"]["image/png"]
+                out["data"]["text/plain"] = f"<figure {name}>"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(target.name + ".tmp")
+    tmp.write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
+    os.replace(tmp, target)
+    return target
 
 
 def staging_dir(mode: str, notebook: str, root: Path | None = None) -> Path:

@@ -147,9 +147,9 @@ SCALES = {
                    trisq_trials=2,
                    poly_timeout=4.0, long_trials=2, long_timeout=5.0, chunk=1,
                    checkpoint_every=2, n_seeds=2),
-    "quick": Scale(som_vectors=4000, cyl_trials=100, cyl_transfer_trials=20,
-                   cyl_retrain_trials=40, cyl_long_trials=16, cyl_long_timeout=30.0,
-                   sq_trials=50, tri_trials=50, trisq_trials=25, long_trials=12,
+    "quick": Scale(som_vectors=4000, cyl_trials=60, cyl_transfer_trials=20,
+                   cyl_retrain_trials=20, cyl_long_trials=12, cyl_long_timeout=30.0,
+                   sq_trials=40, tri_trials=40, trisq_trials=20, long_trials=10,
                    long_timeout=60.0, chunk=10, checkpoint_every=20, n_seeds=1),
     "full": Scale(),
 }

@@ -21,6 +21,9 @@ and the cell can do:
   (what the actions and the physics allow), and a 27-state Markov state for the unchanged
   :class:`~replica.agent.QLearner` (what the learner does with a state that tells the
   correct action): both are controls, not thesis experiments;
+- :class:`FactoredState` and :func:`ablation_run`: the thesis's state with its position part
+  (SOM winner x xy region) or its yaw part (the angle segment) replaced by the truth, the
+  2 x 2 ablation that tells which missing fact stops the learner;
 - :func:`table_coverage`: updates per table entry and untried actions of a learnt table.
 """
 
@@ -43,7 +46,7 @@ from ..agent import (
 
 __all__ = ["sensing_samples", "state_information", "entropy_bits", "conditional_entropy_bits",
            "angle_segment_occupancy", "unit_directions", "torque_map", "oracle_policy",
-           "OracleState",
+           "OracleState", "FactoredState", "ABLATIONS", "ablation_run", "ablation_table",
            "table_coverage", "offset_octant", "SAMPLE_COLUMNS", "Scale", "SCALES", "scale",
            "VARIANTS", "variant_samples", "variant_perception", "information_table",
            "oracle_rates", "markov_run", "torque_maps", "success_by_start"]
@@ -292,6 +295,57 @@ class OracleState:
         return ys * 9 + o
 
 
+class FactoredState:
+    """The state as a position part times a yaw part, each either perceived (the thesis's)
+    or true (from the simulation): the 2 x 2 ablation of the chapter's state.
+
+    * ``position="perceived"``: the SOM winner x the xy region of the location estimate
+      (24 x 9); ``"true"``: the octant towards the hole, or "near" within ``near_mm`` of the
+      axis (9), as in :class:`OracleState`.
+    * ``yaw="perceived"``: the thesis's angle segment of the accumulated rotation (3);
+      ``"true"``: the sign of the true yaw error, within ``tol_deg`` counting as zero (3).
+
+    ``("perceived", "perceived")`` is the thesis's state (the same partition, numbered
+    differently); ``("true", "true")`` is :class:`OracleState`. A control, not the thesis's
+    perception: it tells which hidden fact the learner lacks."""
+
+    def __init__(self, env, perception, position: str = "perceived", yaw: str = "perceived",
+                 near_mm: float = 0.3, tol_deg: float | None = None):
+        for name, v in (("position", position), ("yaw", yaw)):
+            if v not in ("perceived", "true"):
+                raise ValueError(f"{name} must be 'perceived' or 'true', got {v!r}")
+        if env.n_actions == 8:
+            raise ValueError("FactoredState is for the pegs that are not round (10 actions): "
+                             "the cylinder's state has no yaw part")
+        regions = perception.regions
+        if getattr(regions, "n_angle_segments", 1) < 2:
+            raise ValueError("the perception's regions have no angle segments to replace")
+        self.env, self.perception = env, perception
+        self.position, self.yaw = position, yaw
+        self._oracle = OracleState(env, near_mm=near_mm, tol_deg=tol_deg)
+        self._n_xy = regions.n_cells ** 2
+        self.n_position = (perception.features.n_features * self._n_xy
+                           if position == "perceived" else 9)
+        self.n_yaw = regions.n_angle_segments if yaw == "perceived" else 3
+        self.n_states = self.n_position * self.n_yaw
+
+    def __call__(self, obs) -> int:
+        truth = self._oracle(obs)                  # ys * 9 + octant
+        region = self.perception.regions(obs["location"])
+        if self.position == "perceived":
+            unit = self.perception.features(obs["torque"])
+            pos = unit * self._n_xy + region % self._n_xy
+        else:
+            pos = truth % 9
+        y = region // self._n_xy if self.yaw == "perceived" else truth // 9
+        return int(y * self.n_position + pos)
+
+
+#: the ablations run beside the chapter's learning run (perceived x perceived) and the
+#: Markov control (true x true): name -> (position part, yaw part)
+ABLATIONS = {"true yaw sign": ("perceived", "true"), "true octant": ("true", "perceived")}
+
+
 def table_coverage(learner) -> dict:
     """How far a learnt table is from drained: visited states, updates per visited entry
     (mean and median), the share of actions never tried in visited states, the median best
@@ -343,7 +397,7 @@ class Scale:
 
 SCALES = {
     "smoke": Scale(2, 1, 2, (0.0, 0.4), (-2.0, 0.0, 2.0), ((500, 0.1, 4.0), (2000, 0.05, 2.0))),
-    "quick": Scale(8, 3, 30, (0.0, 0.4), (-3.0, 0.0, 3.0),
+    "quick": Scale(6, 3, 20, (0.0, 0.4), (-3.0, 0.0, 3.0),
                    ((5000, 0.1, 4.0), (50_000, 0.05, 2.0))),
     "full": Scale(150, 100, 1500, (0.0, 0.2, 0.4, 0.6, 0.8), (-4.0, -2.0, -1.0, 0.0, 1.0, 2.0, 4.0),
                   ((150_000, 0.1, 4.0), (1_500_000, 0.05, 2.0))),
@@ -491,6 +545,61 @@ def markov_run(peg: str, mode: str, seed: int = 0, progress: bool = False):
                      progress=progress, desc=f"markov {peg}",
                      timeout_terminal=ch5.TIMEOUT_TERMINAL)
     return log, learner
+
+
+def ablation_run(peg: str, name: str, mode: str, seed: int = 0, progress: bool = False):
+    """The unchanged learner on :class:`FactoredState` ``ABLATIONS[name]`` (the chapter's
+    perception, one part replaced by the truth) in the chapter's cell, for as many trials as
+    :func:`markov_run`: returns ``(log, learner)``. Cached."""
+    from ..agent import LearningPolicy, run_trials
+    from . import ch5
+    if name not in ABLATIONS:
+        raise ValueError(f"unknown ablation {name!r}; expected one of {sorted(ABLATIONS)}")
+    if peg not in ("square", "triangle"):
+        raise ValueError(f"ablations are for the square and the triangle, got {peg!r}")
+    sc = scale(mode)
+    env = _variant_env(peg, "model", 30.0)
+    position, yaw = ABLATIONS[name]
+    state = FactoredState(env, ch5.state_perception(peg, peg, mode, seed), position, yaw)
+    learner = ch5._learner(state, peg)
+    tag = ch5._tag(peg, name, sc.markov_trials, sorted(ch5.LEARNER.items()),
+                   ch5.TIMEOUT_TERMINAL, ch5._som_tag(ch5.scale(mode), peg))
+    slug = name.replace(" ", "-")
+    log = run_trials(env, state, LearningPolicy(learner), sc.markov_trials,
+                     seed=ch5._key(f"ablation_{peg}_{name}", seed),
+                     checkpoint_dir=ch5.cache_dir(mode) / f"ablation_{peg}_{slug}_{tag}_s{seed}",
+                     progress=progress, desc=f"{name} {peg}",
+                     timeout_terminal=ch5.TIMEOUT_TERMINAL)
+    return log, learner
+
+
+def ablation_table(peg: str, mode: str, seed: int = 0, within: float = 30.0,
+                   last: int = 300) -> pd.DataFrame:
+    """The 2 x 2 ablation of ``peg``'s state at equal trial counts: success within ``within``
+    seconds over the last ``last`` of the Markov control's trial count, for the thesis's state
+    (the chapter's learning run cut to that count), the two :data:`ABLATIONS` and the Markov
+    state (:func:`markov_run`), with their state counts and table coverage."""
+    from . import ch5
+    n = scale(mode).markov_trials
+    last = min(last, n)
+    thesis = ch5.learning_run(peg, mode, seed, progress=False)
+    runs = {("perceived", "perceived"): (thesis.log.iloc[:n], thesis.learner, "thesis state")}
+    for name, parts in ABLATIONS.items():
+        log, learner = ablation_run(peg, name, mode, seed)
+        runs[parts] = (log, learner, name)
+    if peg == "square":
+        log, learner = markov_run(peg, mode, seed)
+        runs[("true", "true")] = (log, learner, "Markov state")
+    rows = []
+    for (position, yaw), (log, learner, label) in runs.items():
+        k = len(log)
+        rows.append({"state": label, "position": position, "yaw": yaw,
+                     "states": learner.n_states, "trials": k,
+                     "first (%)": ch5.success_rate(log, within=within, first=min(last, k)),
+                     "last (%)": ch5.success_rate(log, within=within, last=min(last, k)),
+                     "untried_share": table_coverage(learner)["untried_share"]
+                     if label != "thesis state" else np.nan})
+    return pd.DataFrame(rows)
 
 
 def torque_maps(peg: str, mode: str, seed: int = 0) -> pd.DataFrame:
