@@ -150,7 +150,6 @@ replica.figures.save(fig, "fig3.3")
 runs = ch3.table_3_1(mode, seed)
 t31 = ch3.summarise_table_3_1(runs, thesis)
 replica.figures.save(t31, "tab3.1")
-t31.round(2)
 
 # %%
 # the thesis's own columns; its BP and LVQ columns are cited (t31's "BP cited", "LVQ cited")
@@ -238,7 +237,6 @@ for method, cid in sonar_ids.items():
                   note=f"aspect-angle split; mean of {int(r['n'])} seeds, sd {r['std']:.2f}; "
                   f"on random halves {alt['mean']:.1f} (sd {alt['std']:.2f}); "
                   + schedule_note(cid, "sonar", "aspect-angle", method), why=WHY)
-sonar_tab.round(2)
 
 # %% [markdown]
 # ## Table 3.2 — speaker-independent vowel recognition
@@ -270,7 +268,6 @@ claims.record("c3.2-vowel-onesom", round(float(vs.loc["Single SOM", "mean"]), 3)
               f"sd {vs.loc['Single SOM', 'std']:.2f}; "
               + schedule_note("c3.2-vowel-onesom", "vowel", "standard", "Single SOM"), why=WHY)
 claims.record("c3.2-vowel-nn", round(nn, 3), note="1-NN on the standard split, computed")
-t32.round(1)
 
 # %% [markdown]
 # # Second half: Q-learning, the sensor grid world and automata (Sects. 3.4-3.5)
@@ -475,7 +472,6 @@ replica.figures.save(cond_tab, "ch3.5-conditions")
 sizes = ch35.automaton_sizes(maps, fsas, mode, seed)
 replica.figures.save(sizes, "ch3.5-automata")
 display(cond_tab.round(1))
-sizes
 
 # %% [markdown]
 # ## What the replica finds

@@ -194,7 +194,6 @@ ax.set_xlabel("retraining steps at mu = 0.8")
 ax.set_ylabel("% correct")
 ax.legend(fontsize=8)
 replica.figures.save(fig, "fig4.16")
-summary.round(1)
 
 # %% [markdown]
 # ### Claims of Sects. 4.3.2-4.3.5
@@ -415,7 +414,6 @@ prun, rd = ch45.perception_run(task, q.Pose(-2.0, 1.0, best.alpha), sensor, som,
 fig = qs.figure_4_40(rd, title=f"perception-based run: {prun.outcome}, {len(prun.actions)} "
                      f"actions; the readings the plan sensed (reactions 2-5 kgf)")
 replica.figures.save(fig, "fig4.40")
-ctab
 
 # %% [markdown]
 # ### The choices the text leaves open: clearance, the cap on a run, the starts
@@ -500,7 +498,6 @@ claims.record(
     f"{cells(sens['perception claim'])} of {len(sens)} (clearance/cap) cells; with the "
     "largest cap "
     f"{listed(zip(top['clearance (%)'], top['perception (%)']), '{0[0]:g}%: {0[1]:.0f}%')}")
-sens.round(2)
 
 # %% [markdown]
 # ## What the replica finds
@@ -719,7 +716,6 @@ claims.record("c4.4-order-unknown-state", bool(unk.all()), why=WHY44,
               f"OX +2 mm {per['unknown OX +2 (%)'].round(1).tolist()}%, trained offsets "
               f"{per['unknown trained (%)'].round(1).tolist()}% per seed (mu = {pal['mu']:.3f}, "
               "99th percentile of training distances; judged on both signs of the OX error)")
-per
 
 # %% [markdown]
 # **Beyond the thesis: how soon the map names the offset.** For each new insertion, the

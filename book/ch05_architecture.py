@@ -82,7 +82,6 @@ claims.record("c5.2-butter-a", " ".join(f"{v:.4f}".rstrip("0").rstrip(".") if k 
                                         f"{v:.4f}" for k, v in
                                         enumerate(eq[eq.coefficient.str[0] == "a"].designed)),
               note="scipy.signal.butter(2, 4, fs=140), rounded to 4 decimals", why=WHY)
-eq
 
 # %% [markdown]
 # ## Fig. 5.5: force and torque signals of a typical insertion
@@ -171,7 +170,6 @@ ax.set_xlabel("time (s)")
 ax.set_ylabel("Fz (kgf)")
 ax.legend(ncol=4, fontsize=8)
 replica.figures.save(fig, "ch5.2-filters")
-filters.round(4)
 
 # %% [markdown]
 # ## How far off the hole the peg is still caught
@@ -191,13 +189,18 @@ filters.round(4)
 
 # %%
 capture = ch5_cell.capture_sensitivity(mode, seed)
-replica.figures.save(capture, "ch5.3-capture")
+replica.figures.save(capture, "ch5.3-capture", show=False)
+display(capture.assign(edge_break=1e3 * capture.edge_break,
+                       tangential_gain=1e3 * capture.tangential_gain)
+        .rename(columns={"edge_break": "edge break (mm)",
+                         "tangential_gain": "tangential gain (mm/s per N)",
+                         "success_pct": "success (%)", "median_time_s": "median time (s)"})
+        .round(2))
 fig = plotting.capture_sensitivity(capture, thesis_pct=38,
                                    chosen=(Scene().edge_break, control.tangential_gain),
                                    title="cylinder: random insertions within 20 s")
 replica.figures.save(fig, "ch5.3-capture")
 plt.close(fig)
-capture.round(1)
 
 # %% [markdown]
 # ## The simulated cell (Figs. 5.12, 5.13, 5.18, 5.21, 5.27, A.1)
@@ -521,7 +524,6 @@ for a in ablation.itertuples(index=False):
     claims.control(f"square learner, {a.state} ({a.position} position, {a.yaw} yaw): last "
                    f"{min(300, a.trials)} of {a.trials} trials within 30 s (%)",
                    round(a[6], 1), note=f"{a.states} states")
-ablation.round(2)
 
 # %% [markdown]
 # Does learning help the easy starts and the hard ones alike? Success by the start's yaw error
@@ -555,7 +557,6 @@ for name, peg_random, rated in (("cylinder", "cyl_random_long", sc5.cyl_timeout)
                  "learning, last 500 (%)": ch5.success_rate(log, within=rated, last=500)})
 comparison = pd.DataFrame(rows)
 replica.figures.save(comparison, "ch5.3-learning-vs-random")
-comparison.round(1)
 
 # %% [markdown]
 # What the learner makes of it, measured above: the rows of "Why it learns" give, for each

@@ -243,3 +243,18 @@ def test_a_missing_run_is_an_error_that_says_which_run_to_make(tmp_path):
         site.build_site("quick", tmp_path)
     with pytest.raises(ValueError, match="mode must be one of"):
         site.build_site("medium", tmp_path)
+
+
+def test_a_full_site_names_the_chapters_its_run_lacks(tiny_project, capsys):
+    (tiny_project / "book" / "ch02_more.py").write_text("# %%\n")
+    nbs = site.notebooks_dir("smoke", tiny_project)
+    full = site.notebooks_dir("full", tiny_project)
+    full.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copytree(nbs, full)
+    shutil.copytree(nbs.parent / "ch1", full.parent / "ch1")
+    index = site.build_site("full", tiny_project)
+    assert "`ch02_more`: not in this run" in (index.parent.parent / "site-src" /
+                                               "index.md").read_text()
+    assert "ch02" in capsys.readouterr().err
+    with pytest.raises(FileNotFoundError, match=r"ch02_more"):
+        site.build_site("smoke", tiny_project)

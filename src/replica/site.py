@@ -118,11 +118,11 @@ def _chapter_title(nb: dict, fallback: str) -> str:
     return fallback
 
 
-def index_markdown(froot: Path, pages: dict[str, str]) -> str:
+def index_markdown(froot: Path, pages: dict[str, str], missing=()) -> str:
     """The index page: what the replica is, the run it shows (mode, seed, commit per
     notebook, from ``RUN.json``), the results per chapter from ``claims.csv`` (what was
     reproduced, what deviates and why), links to each chapter page (``pages``: file stem ->
-    title) and to the claims table."""
+    title) and the chapters ``missing`` from the run."""
     import pandas as pd
 
     from .claims import results_paragraph, summary_markdown
@@ -167,6 +167,9 @@ def index_markdown(froot: Path, pages: dict[str, str]) -> str:
     out += ["## Chapters", ""]
     for stem, title in pages.items():
         out.append(f"- [{title}]({stem}.ipynb)")
+    for stem in missing:
+        out.append(f"- `{stem}`: not in this run (its executed notebook is still to be made: "
+                   f"`nox -s reproduce -- full {stem[:4]}`)")
     out.append("")
     return "\n".join(out)
 
@@ -227,22 +230,28 @@ def build_site(mode: str = "full", root: Path | None = None, out: Path | None = 
     src_nbs = notebooks_dir(mode, root)
     sources = sorted(p.stem for p in (root / "book").glob("ch[0-9][0-9]_*.py"))
     missing = [s for s in sources if not (src_nbs / f"{s}.ipynb").is_file()]
-    if missing:
+    # the committed full run may lack a chapter whose run is still to be made (it is named
+    # on the index page); a smoke or quick site is built right after its run, whole
+    if missing and (mode != "full" or len(missing) == len(sources)):
         hint = ("the committed full run has none: run 'nox -s reproduce' (hours)"
                 if mode == "full" else f"run 'nox -s book -- {mode}' (it executes them)")
         raise FileNotFoundError(f"no executed notebook in {src_nbs} for {missing}; {hint}")
+    if missing:
+        print(f"warning: the full run has no executed notebook for {missing}; the site leaves "
+              "them out (run 'nox -s reproduce -- full "
+              + " ".join(m[:4] for m in missing) + "')", file=sys.stderr)
     out = Path(out) if out is not None else root / "build" / "site"
     work = root / "build" / "site-src"
     shutil.rmtree(work, ignore_errors=True)
     (work / "_static").mkdir(parents=True)
     pages = {}
-    for stem in sources:
+    for stem in [s for s in sources if s not in missing]:
         nb = json.loads((src_nbs / f"{stem}.ipynb").read_text())
         clean = clean_notebook(nb, f"{stem}.ipynb", figures_root(mode, root))
         (work / f"{stem}.ipynb").write_text(json.dumps(clean, indent=1))
         pages[stem] = _chapter_title(nb, stem)
     froot = figures_root(mode, root)
-    index = index_markdown(froot, pages)
+    index = index_markdown(froot, pages, missing)
     about = root / "book" / "about.md"
     if about.is_file():
         index += "\n" + about.read_text()
