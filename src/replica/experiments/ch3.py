@@ -36,7 +36,7 @@ from .. import datasets
 from ..baselines import LVQ1Classifier, backprop_classifier
 from ..msom import MultiSOMClassifier
 from ..som import SOM, EpochSchedule
-from . import pick_scale
+from . import map_tasks, pick_scale
 
 __all__ = ["Scale", "SCALES", "SCHEDULE", "MAP_SIDE", "figure_3_2", "figure_3_3_maps",
            "table_3_1", "summarise_table_3_1", "table_3_1_order_claims", "cell_stats",
@@ -172,15 +172,19 @@ def table_3_1(mode: str = "full", seed: int = 0, *, baselines: bool = True,
     in place of the values Kohonen et al. (1988) report.
     """
     sc = scale(mode)
-    jobs = [(p, d, s) for p in ("easy", "hard") for d in sc.dims for s in _seeds(mode, seed)]
-    rows = []
-    for p, d, s in tqdm(jobs, desc="Table 3.1", disable=not progress):
-        rows += _two_class_run(p, d, s, sc, baselines)
+    jobs = [(p, d, s, sc, baselines) for p in ("easy", "hard") for d in sc.dims
+            for s in _seeds(mode, seed)]
+    rows = [r for out in map_tasks(_two_class_job, jobs, desc="Table 3.1", progress=progress)
+            for r in out]
     df = pd.DataFrame(rows)
     theory = pd.DataFrame([{"problem": p, "d": d, "seed": -1, "method": "Theory",
                             "error": 100.0 * datasets.bayes_error(p, d), "units": 0}
                            for p in ("easy", "hard") for d in sc.dims])
     return pd.concat([theory, df], ignore_index=True)
+
+
+def _two_class_job(job):
+    return _two_class_run(*job)
 
 
 def summarise(runs: pd.DataFrame, by: list[str], value: str) -> pd.DataFrame:
@@ -297,22 +301,28 @@ def sonar(mode: str = "full", seed: int = 0, *, data_dir=None, schedule_kw: dict
     sc = scale(mode)
     data = datasets.load_sonar(data_dir)
     sch = _variant_schedule(sc.epochs_sonar, schedule_kw)
+    jobs = [(s, data, sch) for s in _seeds(mode, seed)]
+    return pd.DataFrame([r for out in map_tasks(_sonar_seed, jobs, desc="sonar",
+                                                 progress=progress) for r in out])
+
+
+def _sonar_seed(job) -> list:
+    s, data, sch = job
     rows = []
-    for s in tqdm(_seeds(mode, seed), desc="sonar", disable=not progress):
-        split_rng, a, b = np.random.default_rng(s).spawn(3)
-        splits = {"aspect-angle": data.is_train,
-                  "random halves": _sonar_random_halves(data, split_rng)}
-        for split, tr in splits.items():
-            X, y, Xt, yt = data.X[tr], data.y[tr], data.X[~tr], data.y[~tr]
-            msom = MultiSOMClassifier(6, 6, phases=sch, random_state=a).fit(X, y)
-            joint = msom.score(Xt, yt)
-            separate = msom.relabel(X, y, "separate").score(Xt, yt)
-            one = SOM(12, 6, phases=sch, random_state=b).fit(X).label(X, y)
-            for method, acc in (("MSOM separate", separate), ("MSOM joint", joint),
-                                ("One SOM 12x6", _label_accuracy(one, Xt, yt))):
-                rows.append({"seed": s, "split": split, "method": method,
-                             "accuracy": 100.0 * acc})
-    return pd.DataFrame(rows)
+    split_rng, a, b = np.random.default_rng(s).spawn(3)
+    splits = {"aspect-angle": data.is_train,
+              "random halves": _sonar_random_halves(data, split_rng)}
+    for split, tr in splits.items():
+        X, y, Xt, yt = data.X[tr], data.y[tr], data.X[~tr], data.y[~tr]
+        msom = MultiSOMClassifier(6, 6, phases=sch, random_state=a).fit(X, y)
+        joint = msom.score(Xt, yt)
+        separate = msom.relabel(X, y, "separate").score(Xt, yt)
+        one = SOM(12, 6, phases=sch, random_state=b).fit(X).label(X, y)
+        for method, acc in (("MSOM separate", separate), ("MSOM joint", joint),
+                            ("One SOM 12x6", _label_accuracy(one, Xt, yt))):
+            rows.append({"seed": s, "split": split, "method": method,
+                         "accuracy": 100.0 * acc})
+    return rows
 
 
 # ---------------------------------------------------------------------------- Table 3.2
@@ -336,18 +346,22 @@ def table_3_2(mode: str = "full", seed: int = 0, *, data_dir=None,
     sc = scale(mode)
     data = datasets.load_vowel(data_dir)
     sch = _variant_schedule(sc.epochs_vowel, schedule_kw)
-    rows = []
-    for s in tqdm(_seeds(mode, seed), desc="Table 3.2", disable=not progress):
-        a, b = np.random.default_rng(s).spawn(2)
-        msom = MultiSOMClassifier(3, 3, phases=sch, random_state=a).fit(data.X_train,
-                                                                        data.y_train)
-        one = SOM(10, 10, phases=sch, random_state=b).fit(data.X_train).label(
-            data.X_train, data.y_train)
-        rows.append({"seed": s, "method": "Multiple SOM", "units": 99,
-                     "accuracy": 100.0 * msom.score(data.X_test, data.y_test)})
-        rows.append({"seed": s, "method": "Single SOM", "units": 100,
-                     "accuracy": 100.0 * _label_accuracy(one, data.X_test, data.y_test)})
-    return pd.DataFrame(rows)
+    jobs = [(s, data, sch) for s in _seeds(mode, seed)]
+    return pd.DataFrame([r for out in map_tasks(_vowel_seed, jobs, desc="Table 3.2",
+                                                 progress=progress) for r in out])
+
+
+def _vowel_seed(job) -> list:
+    s, data, sch = job
+    a, b = np.random.default_rng(s).spawn(2)
+    msom = MultiSOMClassifier(3, 3, phases=sch, random_state=a).fit(data.X_train,
+                                                                    data.y_train)
+    one = SOM(10, 10, phases=sch, random_state=b).fit(data.X_train).label(
+        data.X_train, data.y_train)
+    return [{"seed": s, "method": "Multiple SOM", "units": 99,
+             "accuracy": 100.0 * msom.score(data.X_test, data.y_test)},
+            {"seed": s, "method": "Single SOM", "units": 100,
+             "accuracy": 100.0 * _label_accuracy(one, data.X_test, data.y_test)}]
 
 
 #: Training schedules for the sonar and vowel sensitivity (the thesis prints the epochs only):

@@ -15,16 +15,16 @@ Every function takes ``mode`` (smoke / quick / full) and a ``seed``.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from tqdm.auto import tqdm
 
 from .. import peg2d
 from ..metrics import UNKNOWN, confusion_percent, rates
 from ..som import SOM, Phase
-from . import pick_scale
+from . import map_tasks, pick_scale
 
 __all__ = ["Scale", "SCALES", "FRICTIONLESS_PHASES", "FRICTION_PHASES", "frictionless_map",
            "winner_overlap", "friction_experiments", "friction_runs", "TEST_CONDITIONS",
@@ -191,8 +191,8 @@ def friction_runs(mode: str, seed: int, progress: bool = True) -> dict:
     """:func:`friction_experiments` over the mode's seeds: mean and sd confusion matrices, a
     tidy table of rates per seed, the retraining curve per seed, and the first seed's maps."""
     seeds = [seed + k for k in range(scale(mode).n_seeds)]
-    runs = [friction_experiments(mode, s) for s in tqdm(seeds, desc="Tables 4.1-4.11",
-                                                        disable=not progress)]
+    runs = map_tasks(functools.partial(friction_experiments, mode), seeds,
+                     desc="Tables 4.1-4.11", progress=progress)
     tables = runs[0]["confusion"].keys()
     mean = {t: sum(r["confusion"][t] for r in runs) / len(runs) for t in tables}
     sd = {t: pd.concat([r["confusion"][t] for r in runs]).groupby(level=0, sort=False).std(
@@ -205,6 +205,16 @@ def friction_runs(mode: str, seed: int, progress: bool = True) -> dict:
 
 
 # ---------------------------------------------------------------------------- Sect. 4.5.4
+def _table_4_15_seed(job):
+    from .. import qualitative_sensor as qs
+    s, sensor, n = job
+    rng = np.random.default_rng([s, 415])
+    sets = [_shuffled(*qs.sample(sensor, qs.PERCEPTION_STATES, n, rng), rng) for _ in range(3)]
+    som = qs.train_som(*sets[0], random_state=rng, label_X=sets[1][0], label_y=sets[1][1])
+    conf = qs.confusion(som, *sets[2])
+    return som, conf, float(np.mean(som.classify(sets[2][0]) == sets[2][1])) * 100.0
+
+
 def table_4_15(mode: str, seed: int, min_reaction: float = 0.0, progress: bool = True) -> dict:
     """Table 4.15: a 10x10 SOM trained, labelled and tested on three sets of 2,100 readings of
     the perception states P0-P6 (Sect. 4.5.4: weight 2 kgf, reactions 0-5 kgf, tilts 0-45
@@ -219,15 +229,11 @@ def table_4_15(mode: str, seed: int, min_reaction: float = 0.0, progress: bool =
     n = sc.n_perception
     sensor = qs.ForceSensor(min_reaction=min_reaction)
     confs, acc, first = [], [], None
-    for s in tqdm(range(seed, seed + sc.n_seeds), desc="Table 4.15", disable=not progress):
-        rng = np.random.default_rng([s, 415])
-        sets = [_shuffled(*qs.sample(sensor, qs.PERCEPTION_STATES, n, rng), rng)
-                for _ in range(3)]
-        som = qs.train_som(*sets[0], random_state=rng, label_X=sets[1][0], label_y=sets[1][1])
-        conf = qs.confusion(som, *sets[2])
+    runs = map_tasks(_table_4_15_seed, [(s, sensor, n) for s in range(seed, seed + sc.n_seeds)],
+                     desc="Table 4.15", progress=progress)
+    for s, (som, conf, accuracy) in zip(range(seed, seed + sc.n_seeds), runs):
         confs.append(conf)
-        acc.append({"seed": s, "accuracy": float(np.mean(som.classify(sets[2][0]) == sets[2][1]))
-                    * 100.0})
+        acc.append({"seed": s, "accuracy": accuracy})
         first = first or {"som": som, "sensor": sensor}
     mean = sum(confs) / len(confs)
     sd = pd.concat(confs).groupby(level=0, sort=False).std(

@@ -23,6 +23,7 @@ region whose samples activate it most on average (Eq. 4.1, sigma = 0.5; Sect. 4.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -32,7 +33,7 @@ from tqdm.auto import tqdm
 
 from .. import fms
 from ..som import SOM, Phase
-from . import pick_scale
+from . import map_tasks, pick_scale
 
 __all__ = ["Scale", "SCALES", "scale", "MAPS", "offset_label", "figure_4_23", "dataset",
            "train_map", "partition", "summed_activation", "snapshots", "detection_table",
@@ -361,8 +362,9 @@ def pallet_runs(mode: str, seed: int, progress: bool = True) -> dict:
     distance over ``mu`` of the latter two), and the first seed's full result."""
     seeds = [seed + k for k in range(scale(mode).n_seeds)]
     rows, first = [], None
-    for s in tqdm(seeds, desc="Sect. 4.4 pallet", disable=not progress):
-        r = pallet(mode, s)
+    results = map_tasks(functools.partial(pallet, mode), seeds, desc="Sect. 4.4 pallet",
+                        progress=progress)
+    for s, r in zip(seeds, results):
         first = first or r
         d = r["detection"].set_index("offset (mm)")
         u = r["unknown"].set_index("condition")

@@ -43,7 +43,7 @@ from ..qualitative_plan import (
     position_observer,
     simulate,
 )
-from . import pick_scale
+from . import map_tasks, pick_scale
 
 __all__ = ["TASK", "MAX_ACTIONS", "CLEARANCES", "CAPS", "Scale", "SCALES", "scale",
            "task_with_clearance", "clearance_of", "left_of_hole", "backstep_check",
@@ -177,6 +177,37 @@ def perception_map(task: q.QualitativeTask, mode: str, seed: int, min_reaction: 
     return sensor, som
 
 
+def _plans_of_seed(job) -> list:
+    """The runs of both plans for one seed of :func:`plan_comparison`."""
+    s, task, mode, errors, xs, alphas, step, max_actions = job
+    rows = []
+    sensor, som = perception_map(task, mode, s)
+    for e in errors:
+        for i, x in enumerate(xs):
+            for j, a in enumerate(alphas):
+                # each plan its own draws, so that neither run depends on the other's length
+                rs = np.random.default_rng([s, i, j, int(e * 1000)])
+                rp = np.random.default_rng([s, i, j, int(e * 1000), 1])
+                start = q.Pose(x, 1.0, a)
+                pos = simulate(task, start, POSITION_PLAN,
+                               position_observer(task, e, random_state=rs),
+                               control_error=e, backstep=step, max_actions=max_actions,
+                               random_state=rs)
+                per = simulate(task, start, PERCEPTION_PLAN,
+                               perception_observer(task, sensor, som, random_state=rp),
+                               control_error=e, backstep=step, max_actions=max_actions,
+                               initial_left=2 * task.Wh + 0.0123 + max(0.0, x),
+                               random_state=rp)
+                for plan, r, extra in (("position", pos, 0), ("perception", per, 1)):
+                    rows.append({"seed": s, "error": e, "x0": x, "alpha0": a,
+                                 "left_of_hole": bool(left_of_hole(task, x)),
+                                 "plan": plan, "success": r.success,
+                                 "actions": len(r.actions),
+                                 "plan_actions": len(r.actions) - extra,
+                                 "max_actions": max_actions})
+    return rows
+
+
 def plan_comparison(mode: str, seed: int, backstep_fraction: float = 0.1,
                     progress: bool = True, task: q.QualitativeTask = TASK,
                     max_actions: int = MAX_ACTIONS, starts=None, errors=None) -> pd.DataFrame:
@@ -199,33 +230,11 @@ def plan_comparison(mode: str, seed: int, backstep_fraction: float = 0.1,
     sc = scale(mode)
     xs, alphas = sc.starts if starts is None else starts
     step = backstep_fraction * q.max_backstep(task)
-    rows = []
     seeds = list(range(seed, seed + sc.n_seeds))
-    for s in tqdm(seeds, desc="plans", disable=not progress):
-        sensor, som = perception_map(task, mode, s)
-        for e in (sc.errors if errors is None else errors):
-            for i, x in enumerate(xs):
-                for j, a in enumerate(alphas):
-                    # each plan its own draws, so that neither run depends on the other's length
-                    rs = np.random.default_rng([s, i, j, int(e * 1000)])
-                    rp = np.random.default_rng([s, i, j, int(e * 1000), 1])
-                    start = q.Pose(x, 1.0, a)
-                    pos = simulate(task, start, POSITION_PLAN,
-                                   position_observer(task, e, random_state=rs),
-                                   control_error=e, backstep=step, max_actions=max_actions,
-                                   random_state=rs)
-                    per = simulate(task, start, PERCEPTION_PLAN,
-                                   perception_observer(task, sensor, som, random_state=rp),
-                                   control_error=e, backstep=step, max_actions=max_actions,
-                                   initial_left=2 * task.Wh + 0.0123 + max(0.0, x),
-                                   random_state=rp)
-                    for plan, r, extra in (("position", pos, 0), ("perception", per, 1)):
-                        rows.append({"seed": s, "error": e, "x0": x, "alpha0": a,
-                                     "left_of_hole": bool(left_of_hole(task, x)),
-                                     "plan": plan, "success": r.success,
-                                     "actions": len(r.actions),
-                                     "plan_actions": len(r.actions) - extra,
-                                     "max_actions": max_actions})
+    errs = sc.errors if errors is None else errors
+    jobs = [(s, task, mode, errs, xs, alphas, step, max_actions) for s in seeds]
+    rows = [r for out in map_tasks(_plans_of_seed, jobs, desc="plans", progress=progress)
+            for r in out]
     return pd.DataFrame(rows)
 
 
