@@ -20,9 +20,10 @@ PYTHON = "3.11"
 
 @nox.session(python=PYTHON)
 def tests(session):
-    """The test suite, including a smoke execution of every chapter notebook and the
-    Stable-Baselines3 runs on the gymnasium environments (extra ``rl``)."""
-    session.install("-e", ".[test,rl]")
+    """The test suite, including a smoke execution of every chapter notebook, the
+    Stable-Baselines3 runs on the gymnasium environments (extra ``rl``) and the book site's
+    build and browser checks (extra ``site``)."""
+    session.install("-e", ".[test,rl,site]")
     session.run("python", "-m", "pytest", *session.posargs)
 
 

@@ -5,8 +5,10 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pandas as pd
 import pytest
 
+from replica.agent import QLearner
 from replica.experiments import ch5, scheduler_address
 
 # a few cheap smoke tasks: the chain som_data -> som -> learning run of the square, and a
@@ -161,3 +163,37 @@ def test_scheduler_addresses(address):
 def test_bad_scheduler_addresses(address):
     with pytest.raises(ValueError, match="tcp://host:port"):
         scheduler_address(address)
+
+
+def test_a_sweep_at_the_chapters_setting_is_the_chapters_run(tmp_path, monkeypatch):
+    """sweep() runs each (value, seed) on the chapter's random stream: at the chapter's own
+    value the log is the chapter's learning run, trial for trial; another value is another
+    run from the same starts."""
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
+    sc = ch5.scale("smoke")
+    base = ch5.learning_run("square", "smoke", 0, progress=False).log
+    t_min = QLearner(2, 2).t_min
+    table = ch5.sweep("square", "t_min", [t_min, 5.0], seeds=[0], mode="smoke", block=1,
+                      workers=1, progress=False)
+    assert list(table.columns) == ["param", "value", "seed", "first_trial", "last_trial",
+                                   "success"]
+    assert len(table) == 2 * sc.sq_trials
+    same, _ = ch5._sweep_task("square", "t_min", t_min, sc.sq_trials, "smoke", 0)
+    pd.testing.assert_frame_equal(same, base)
+    other, _ = ch5._sweep_task("square", "t_min", 5.0, sc.sq_trials, "smoke", 0)
+    pd.testing.assert_frame_equal(other[["start_dx", "start_dy", "start_yaw"]],
+                                  base[["start_dx", "start_dy", "start_yaw"]])
+    assert not other["temperature"].equals(base["temperature"])
+
+
+def test_sweep_refuses_what_it_cannot_vary():
+    with pytest.raises(ValueError, match="param must be one of"):
+        ch5.sweep("square", "gamma", [0.9], mode="smoke", progress=False)
+    with pytest.raises(ValueError, match="unknown peg"):
+        ch5.sweep("hexagon", "t_min", [1.0], mode="smoke", progress=False)
+    with pytest.raises(ValueError, match="values must not be empty"):
+        ch5.sweep("square", "t_min", [], mode="smoke", progress=False)
+    with pytest.raises(ValueError, match="t_min"):
+        ch5.sweep("square", "t_min", [-1.0], mode="smoke", progress=False)
+    with pytest.raises(ValueError, match="no rotations"):
+        ch5.sweep("cylinder", "step_angle_deg", [2.0], mode="smoke", progress=False)

@@ -35,3 +35,18 @@ def test_with_scikit_learn_example(capsys):
 def test_missing_section_says_so():
     with pytest.raises(ValueError):
         readme_example("No such section")
+
+
+def test_sweep_example_runs_at_smoke_scale(tmp_path, monkeypatch):
+    """The README's sweep, shrunk to the smoke mode (2 trials, 1 seed, in this process)."""
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
+    code = readme_example("Running on more cores or a cluster")
+    for full, small in (('mode="full"', 'mode="smoke"'), ("trials=2000", "trials=2"),
+                        ("seeds=range(3)", "seeds=range(1)"), ("workers=2", "workers=1")):
+        assert full in code
+        code = code.replace(full, small)
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    table = namespace["table"]
+    assert sorted(table.value.unique()) == [0.5, 2.0, 5.0]
+    assert set(table.columns) >= {"param", "value", "seed", "first_trial", "success"}

@@ -60,6 +60,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .._validation import check_seed
 from ..agent import (
     LOG_COLUMNS,
     PEG_ACTIONS,
@@ -77,6 +78,7 @@ from . import pick_scale, scheduler_address
 __all__ = ["Scale", "SCALES", "scale", "SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_HOLE_YAW_DEG",
            "cache_dir", "tasks", "run_all", "som_data", "trained_som", "som_scaling",
            "state_perception", "LEARNER", "TIMEOUT_TERMINAL", "SOM_SCALING", "learning_run",
+           "sweep", "SWEEP_PARAMS",
            "evaluation", "LearningRun", "SOMMap", "Transfer", "som_maps", "insertion_time",
            "success_per_block", "success_rate", "above_chance", "success_vs_time", "policy_map",
            "figure_5_14", "figure_5_15",
@@ -606,6 +608,8 @@ def _run_task(key, mode, seed):
         _retrain_task(mode, seed)
     elif kind == "eval":
         _eval_chunk_task(key[1], key[2], mode, seed)
+    elif kind == "sweep":
+        _sweep_task(*key[1:], mode, seed)
     else:
         raise ValueError(f"unknown task {key!r}")
     return key, time.time() - t0
@@ -725,6 +729,18 @@ def run_all(mode: str, seed: int = 0, workers: int = 2, progress: bool = True,
     also written as ``run_all_s<seed>.csv`` beside the cache (the run's log, not a result).
     A failing task stops the run: the tasks not yet done are cancelled and a RuntimeError
     names the task that failed."""
+    graph = _task_graph(mode, seed, only)
+    table = _execute(graph, mode, seed, workers, progress, scheduler, f"ch5 {mode}")
+    path = cache_dir(mode) / f"run_all_s{seed}.csv"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    table.to_csv(path, index=False)
+    return table
+
+
+def _execute(graph, mode, seed, workers, progress, scheduler, desc) -> pd.DataFrame:
+    """Run a task graph (``key -> (dependencies, priority)``) as :func:`run_all` does: on a
+    LocalCluster of ``workers``, in this process, or on the cluster at ``scheduler``; the
+    table of tasks run with their wall times."""
     if isinstance(workers, bool) or not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
     origin = "scheduler"
@@ -737,10 +753,8 @@ def run_all(mode: str, seed: int = 0, workers: int = 2, progress: bool = True,
             raise type(exc)(f"{origin} must be None (a local cluster), 'synchronous' or a "
                             f"scheduler address such as 'tcp://node01:8786', got "
                             f"{scheduler!r}") from None
-    graph = _task_graph(mode, seed, only)
     # the starter's cache, fixed before any worker starts: every task writes under it, and
     # only processes with the same package sources (the same source hash) may run one
-    cache = cache_dir(mode)
     where = (str(_cache_root()), _source_hash())
     from dask.base import tokenize
 
@@ -751,7 +765,7 @@ def run_all(mode: str, seed: int = 0, workers: int = 2, progress: bool = True,
     bar = None
     if progress:
         from tqdm.auto import tqdm
-        bar = tqdm(total=len(graph), desc=f"ch5 {mode}")
+        bar = tqdm(total=len(graph), desc=desc)
 
     def finish(key, wall):
         rows.append({"task": _task_name(key), "wall_s": wall, "finished_s": time.time() - t0})
@@ -767,11 +781,7 @@ def run_all(mode: str, seed: int = 0, workers: int = 2, progress: bool = True,
     finally:
         if bar is not None:
             bar.close()
-    table = pd.DataFrame(rows, columns=["task", "wall_s", "finished_s"])
-    path = cache / f"run_all_s{seed}.csv"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    table.to_csv(path, index=False)
-    return table
+    return pd.DataFrame(rows, columns=["task", "wall_s", "finished_s"])
 
 
 def _run_synchronous(graph, names, args, finish) -> None:
@@ -1227,3 +1237,112 @@ def projection(mode: str, speed: float = 65.0, workers: int = 2) -> dict:
             by_kind.get(key[0] if key[0] != "learn" else f"learn/{key[1]}", 0.0) + cost)
     total = sum(by_kind.values())
     return {"sim_s": by_kind, "total_sim_s": total, "wall_s": total / speed / workers}
+
+
+# ---------------------------------------------------------------------------- sweeps
+#: what :func:`sweep` can vary: the learner's keywords (:class:`~replica.agent.QLearner`),
+#: whether a timed-out trial ends the return, and the cell's motion settings
+#: (:class:`~replica.zebra.ControlParams`)
+SWEEP_LEARNER = ("alpha0", "tau", "t_max", "t_min", "beta", "alpha_rule", "alpha_min")
+SWEEP_CONTROL = ("step_angle_deg", "explore_half_width", "step_length", "tangential_gain",
+                 "rotational_gain")
+SWEEP_PARAMS = (*SWEEP_LEARNER, "timeout_terminal", *SWEEP_CONTROL)
+
+
+def _sweep_setup(peg, param, value):
+    """The learner keywords, terminal-timeout flag and control settings of one sweep point."""
+    from ..zebra import ControlParams
+    learner_kw = dict(LEARNER)
+    terminal = TIMEOUT_TERMINAL
+    control = None
+    if param in SWEEP_LEARNER:
+        learner_kw[param] = value
+    elif param == "timeout_terminal":
+        terminal = bool(value)
+    else:
+        control = ControlParams(**{param: value})
+    return learner_kw, terminal, control
+
+
+def _sweep_folder(peg, param, value, trials, mode, seed) -> Path:
+    sc = scale(mode)
+    learner_kw, terminal, control = _sweep_setup(peg, param, value)
+    tag = _tag(peg, param, repr(value), trials, sorted(learner_kw.items()), terminal,
+               _som_tag(sc, peg), repr(control))
+    return cache_dir(mode) / f"sweep_{peg}_{param}_{tag}_s{seed}"
+
+
+def _sweep_task(peg, param, value, trials, mode, seed, progress=False):
+    """One learning run of :func:`sweep`: ``peg`` with its own map of this seed, ``param``
+    set to ``value``, the chapter's random stream of that peg's learning run (so that the
+    chapter's own setting gives the chapter's run, trial for trial)."""
+    sc = scale(mode)
+    learner_kw, terminal, control = _sweep_setup(peg, param, value)
+    perception = state_perception(peg, peg, mode, seed)
+    learner = QLearner(perception.n_states, PEG_ACTIONS[peg], **learner_kw)
+    timeout = sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout
+    log = run_trials(_env(peg, timeout, control=control), perception, LearningPolicy(learner),
+                     trials, seed=_key(f"learn_{peg}", seed),
+                     checkpoint_dir=_sweep_folder(peg, param, value, trials, mode, seed),
+                     checkpoint_every=sc.checkpoint_every, progress=progress,
+                     desc=f"{peg} {param}={value!r}", timeout_terminal=terminal)
+    return log, learner
+
+
+def sweep(peg: str, param: str, values, *, seeds=range(3), trials: int | None = None,
+          mode: str = "full", block: int = 500, workers: int = 2, progress: bool = True,
+          scheduler: str | None = None) -> pd.DataFrame:
+    """Learning runs of ``peg`` with one setting varied, over seeds, as one Dask graph.
+
+    ``param`` is one of :data:`SWEEP_PARAMS` (a learner keyword such as ``"t_min"`` or
+    ``"beta"``, ``"timeout_terminal"``, or a motion setting such as ``"step_angle_deg"``);
+    every other setting is the chapter's. Each (value, seed) is a learning run of ``trials``
+    trials (default: the mode's count for that peg) with the map of that seed, on the same
+    random stream as the chapter's run of the peg, so that values are compared on the same
+    starts and the chapter's own value reproduces its run. The maps and the runs are tasks of
+    a graph run like :func:`run_all` (``workers``, ``scheduler``), cached and resumable.
+
+    Returns a tidy table: ``param``, ``value``, ``seed``, ``first_trial``, ``last_trial`` and
+    ``success`` (per cent within the peg's timeout) per block of ``block`` trials.
+    """
+    if peg not in PEGS:
+        raise ValueError(f"unknown peg {peg!r}; expected one of {list(PEGS)}")
+    if param not in SWEEP_PARAMS:
+        raise ValueError(f"param must be one of {list(SWEEP_PARAMS)}, got {param!r}")
+    if peg == "cylinder" and param in ("step_angle_deg",):
+        raise ValueError("the cylinder makes no rotations: sweeping step_angle_deg changes "
+                         "nothing")
+    values = list(values)
+    if not values:
+        raise ValueError("values must not be empty")
+    seeds = [check_seed(s, "seeds") for s in seeds]
+    if not seeds:
+        raise ValueError("seeds must not be empty")
+    sc = scale(mode)
+    n = _n_learning(sc, peg) if trials is None else trials
+    if isinstance(n, bool) or not (isinstance(n, int) and n >= 1):
+        raise ValueError(f"trials must be a positive integer, got {trials!r}")
+    if isinstance(block, bool) or not (isinstance(block, int) and block >= 1):
+        raise ValueError(f"block must be a positive integer, got {block!r}")
+    for v in values:                        # a bad value fails here, before any run
+        QLearner(2, 2, **_sweep_setup(peg, param, v)[0])
+    cost = n * (sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout)
+    graph: dict = {}
+    for s in seeds:
+        data, som = ("seed", s, "som_data", peg), ("seed", s, "som", peg)
+        graph[data] = ((), cost + 2.0)
+        graph[som] = ((data,), cost + 1.0)
+        for v in values:
+            graph[("seed", s, "sweep", peg, param, v, n)] = ((som,), cost)
+    _execute(graph, mode, 0, workers, progress, scheduler, f"sweep {peg} {param}")
+    timeout = sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout
+    rows = []
+    for s in seeds:
+        for v in values:
+            log, _ = _sweep_task(peg, param, v, n, mode, s)
+            blocks = success_per_block(log, block=block, within=timeout)
+            for b in blocks.itertuples(index=False):
+                rows.append({"param": param, "value": v, "seed": s,
+                             "first_trial": b.first_trial, "last_trial": b.last_trial,
+                             "success": b.success})
+    return pd.DataFrame(rows)
