@@ -83,11 +83,13 @@ def book(session):
 
 @nox.session(python=PYTHON)
 def bench(session):
-    """Speed figures: the SOM kernel against MiniSom, and the chapter 3 Q-learning runs."""
+    """Speed figures: the SOM kernel against MiniSom, the chapter 3 Q-learning runs, the
+    simulated cell against bare MuJoCo steps, and the Dask runs from one worker to two."""
     session.install("-e", ".[bench]")
     session.run("python", "benchmarks/bench_som.py", *session.posargs)
     session.run("python", "benchmarks/bench_qlearning.py")
     session.run("python", "benchmarks/bench_zebra.py")
+    session.run("python", "benchmarks/bench_dask.py")
 
 
 @nox.session(python=PYTHON)

@@ -55,7 +55,8 @@ def main():
             bare = bare_steps(env, min(n, 200_000)) * n / min(n, 200_000)
             print(f"{peg:9s} rest_skip={skip!s:5s}: {sim / wall:6.1f} x real time "
                   f"({sim:7.1f} s simulated in {wall:6.1f} s); bare mj_step in contact "
-                  f"{sim / bare:6.1f} x real time; loop / bare = {wall / bare:4.2f}")
+                  f"{sim / bare:6.1f} x real time; loop / bare = {wall / bare:4.2f} "
+                  f"(outside MuJoCo: {1 - bare / wall:4.0%} of the loop)")
 
 
 if __name__ == "__main__":

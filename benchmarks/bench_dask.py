@@ -1,0 +1,59 @@
+"""Scaling of the Dask runs from one worker to two: a fixed set of simulated-cell tasks.
+
+Eight tasks, each a run of random-policy square trials in the chapter 5 cell (physics-bound,
+as chapter 5's learning and evaluation tasks are), run through
+``replica.experiments.map_tasks`` with one worker (serially, in this process) and with two
+(a LocalCluster of two processes, started before the timing). Prints both wall times and the
+efficiency T1 / (2 T2); the results of both runs are checked equal. Nothing is asserted about
+the times. Run it on an otherwise idle machine.
+
+    nox -s bench             # or: python benchmarks/bench_dask.py [trials per task]
+"""
+
+import sys
+import time
+
+import numpy as np
+
+from replica.experiments import _client, map_tasks
+
+
+def random_trials(job):
+    """Simulated seconds and successes of ``trials`` random square trials from ``seed``."""
+    from replica.zebra import PegInHoleEnv, Scene
+    seed, trials = job
+    env = PegInHoleEnv(Scene(peg="square"), timeout=20.0, seed=seed)
+    rng = np.random.default_rng(seed)
+    sim, ok = 0.0, 0
+    for k in range(trials):
+        _, info = env.reset(seed=seed * 1000 + k)
+        done = info["success"]
+        while not done:
+            _, _, term, trunc, info = env.step(int(rng.integers(env.n_actions)))
+            done = term or trunc
+        sim += env.cell.time
+        ok += bool(info["success"])
+    return sim, ok
+
+
+def main():
+    trials = int(sys.argv[1]) if len(sys.argv) > 1 else 3
+    jobs = [(s, trials) for s in range(8)]
+    random_trials((99, 1))                         # compile and warm up outside the timing
+    t0 = time.perf_counter()
+    one = map_tasks(random_trials, jobs, workers=1, progress=False)
+    t1 = time.perf_counter() - t0
+    client, _ = _client(2)
+    client.run(random_trials, (99, 1))             # warm the workers up too
+    t0 = time.perf_counter()
+    two = map_tasks(random_trials, jobs, workers=2, progress=False)
+    t2 = time.perf_counter() - t0
+    if one != two:
+        raise SystemExit(f"results differ between one and two workers: {one} vs {two}")
+    sim = sum(s for s, _ in one)
+    print(f"8 tasks x {trials} random square trials ({sim:.0f} simulated s): 1 worker "
+          f"{t1:.1f} s, 2 workers {t2:.1f} s; efficiency T1 / (2 T2) = {t1 / (2 * t2):.2f}")
+
+
+if __name__ == "__main__":
+    main()
