@@ -71,7 +71,7 @@ def _client(workers: int):
         if _CLIENT is not None:
             _close()
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=":0")
         _CLIENT = Client(cluster, set_as_default=False)
         atexit.register(_close)
     return _CLIENT, False
