@@ -167,9 +167,13 @@ def test_the_claims_table_reads_as_markdown():
 def test_the_index_is_generated_from_the_ledger_and_the_run_log(tmp_path):
     _ledger().to_csv(tmp_path / "claims.csv", index=False)
     (tmp_path / "RUN.json").write_text(json.dumps({"ch05_architecture": {
-        "mode": "full", "seed": 0, "commit": "0123456789abcdef", "wall_s": 600.0}}))
+        "mode": "full", "seed": 0, "commit": "0123456789abcdef", "wall_s": 600.0,
+        "finished": "2026-12-15 16:00 UTC",
+        "machine": {"cores": 2, "memory_gib": 23.5, "cpu": "x86"}}}))
     text = site.index_markdown(tmp_path, {"ch05_architecture": "Chapter 5"})
-    assert "| ch05_architecture | full | 0 | `0123456789ab` | 10.0 min |" in text
+    assert ("| ch05_architecture | full | 0 | `0123456789ab` | 10.0 min | 2026-12-15 16:00 UTC "
+            "| 2 cores, 23.5 GiB, x86 |") in text
+    assert "The values come from one commit." in text
     assert "- [Chapter 5](ch05_architecture.ipynb)" in text
     assert "**c5.3-a** (rate a; thesis 80, replica 10): the state is aliased" in text
     assert "c5.3-b" not in text.split("## What deviates and why")[1]
