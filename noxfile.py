@@ -73,7 +73,11 @@ def book(session):
     else:
         # the site needs the ledger and the site tools only, not the simulation stack
         session.install("--no-deps", "-e", ".")
-        session.install(*_pins("pandas", "gymnasium", extra="site"))
+        pins = _pins("pandas", "gymnasium", extra="site")
+        # the MathJax package is its static files; its Jupyter server plugin is not needed
+        mathjax = [p for p in pins if p.startswith("jupyter-server-mathjax")]
+        session.install(*[p for p in pins if p not in mathjax])
+        session.install("--no-deps", *mathjax)
     if check and not (shutil.which("chromium") and shutil.which("chromedriver")):
         session.run("apt-get", "install", "-y", "-q", "chromium", "chromium-driver",
                     external=True)

@@ -203,12 +203,17 @@ div.cell_output { overflow-x: auto; }
 
 
 def _mathjax_dir() -> Path:
-    try:
-        import jupyter_server_mathjax
-    except ImportError as exc:
+    """The MathJax files of the ``jupyter-server-mathjax`` package (found, not imported: its
+    Jupyter server plugin is not needed)."""
+    import importlib.util
+    spec = importlib.util.find_spec("jupyter_server_mathjax")
+    if spec is None or not spec.submodule_search_locations:
         raise ImportError("the site serves MathJax itself: pip install 'replica[site]' "
-                          "(jupyter-server-mathjax)") from exc
-    return Path(jupyter_server_mathjax.__file__).parent / "static"
+                          "(jupyter-server-mathjax)")
+    static = Path(list(spec.submodule_search_locations)[0]) / "static"
+    if not (static / "MathJax.js").is_file():
+        raise ImportError(f"jupyter-server-mathjax has no MathJax.js under {static}")
+    return static
 
 
 def build_site(mode: str = "full", root: Path | None = None, out: Path | None = None) -> Path:
