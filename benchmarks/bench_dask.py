@@ -13,27 +13,17 @@ the times. Run it on an otherwise idle machine.
 import sys
 import time
 
-import numpy as np
-
 from replica.experiments import _client, map_tasks
 
 
 def random_trials(job):
-    """Simulated seconds and successes of ``trials`` random square trials from ``seed``."""
+    """The trial log of ``trials`` random square trials from ``seed`` (the chapter's runner)."""
+    from replica.agent import RandomPolicy, run_trials
     from replica.zebra import PegInHoleEnv, Scene
     seed, trials = job
     env = PegInHoleEnv(Scene(peg="square"), timeout=20.0, seed=seed)
-    rng = np.random.default_rng(seed)
-    sim, ok = 0.0, 0
-    for k in range(trials):
-        _, info = env.reset(seed=seed * 1000 + k)
-        done = info["success"]
-        while not done:
-            _, _, term, trunc, info = env.step(int(rng.integers(env.n_actions)))
-            done = term or trunc
-        sim += env.cell.time
-        ok += bool(info["success"])
-    return sim, ok
+    return run_trials(env, None, RandomPolicy(env.n_actions), trials, seed=seed,
+                      progress=False)
 
 
 def main():
@@ -48,9 +38,9 @@ def main():
     t0 = time.perf_counter()
     two = map_tasks(random_trials, jobs, workers=2, progress=False)
     t2 = time.perf_counter() - t0
-    if one != two:
-        raise SystemExit(f"results differ between one and two workers: {one} vs {two}")
-    sim = sum(s for s, _ in one)
+    if not all(a.equals(b) for a, b in zip(one, two)):
+        raise SystemExit("the trial logs differ between one and two workers")
+    sim = sum(float(log["time"].sum()) for log in one)
     print(f"8 tasks x {trials} random square trials ({sim:.0f} simulated s): 1 worker "
           f"{t1:.1f} s, 2 workers {t2:.1f} s; efficiency T1 / (2 T2) = {t1 / (2 * t2):.2f}")
 

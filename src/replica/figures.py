@@ -209,8 +209,8 @@ def _show(obj, path: Path, artifact_id: str, caption: str | None, index: bool,
           file: str) -> None:
     from IPython.display import HTML, Image, Markdown, display
     text = caption if caption is not None else thesis_caption(artifact_id)
-    head = f"**{_label(artifact_id)}**" + (f" ({artifact_id})" if _label(artifact_id) !=
-                                            artifact_id else "")
+    label = _label(artifact_id)
+    head = f"**{label}**" + (f" ({artifact_id})" if label != artifact_id else "")
     display(Markdown(head + (f": {text}" if text else "")))
     if hasattr(obj, "savefig"):
         import matplotlib.pyplot as plt
@@ -223,16 +223,12 @@ def _show(obj, path: Path, artifact_id: str, caption: str | None, index: bool,
     else:
         shown = obj if index else obj.reset_index(drop=True)
         more = len(obj) - SHOW_ROWS
-        html = shown.head(SHOW_ROWS).to_html(index=index, float_format=_fmt_float, border=0,
-                                             classes="replica-table")
+        html = shown.head(SHOW_ROWS).to_html(index=index, float_format="{:.4g}".format,
+                                             border=0, classes="replica-table")
         display(HTML(html))
         if more > 0:
             display(Markdown(f"*First {SHOW_ROWS} of {len(obj)} rows; all of them in "
                              f"`{path.parent.name}/{path.name}`.*"))
-
-
-def _fmt_float(v: float) -> str:
-    return f"{v:.4g}"
 
 
 def read_manifest(path: str | os.PathLike) -> dict:
@@ -243,9 +239,15 @@ def read_manifest(path: str | os.PathLike) -> dict:
 
 def write_manifest(path: str | os.PathLike, entries: dict) -> None:
     """Write ``entries`` as ``MANIFEST.json``, sorted by file, in one rename."""
+    write_atomic(path, json.dumps(dict(sorted(entries.items())), indent=1) + "\n")
+
+
+def write_atomic(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and one rename, so that a reader
+    never sees half a file."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(dict(sorted(entries.items())), indent=1) + "\n")
+    tmp.write_text(text)
     os.replace(tmp, path)
 
 

@@ -105,7 +105,7 @@ def keep_notebook(executed: Path, target: Path) -> Path:
     committed with ``figures/`` for full runs), the site's source. The PNG of every figure
     that :func:`replica.figures.save` showed is left out (the output keeps the file's name,
     under ``figures/``); :func:`replica.site.build_site` puts it back."""
-    from .figures import ARTIFACT_KEY
+    from .figures import ARTIFACT_KEY, write_atomic
     nb = json.loads(Path(executed).read_text())
     for cell in nb.get("cells", []):
         for out in cell.get("outputs", []):
@@ -114,9 +114,7 @@ def keep_notebook(executed: Path, target: Path) -> Path:
                 del out["data"]["image/png"]
                 out["data"]["text/plain"] = f"<figure {name}>"
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(target.name + ".tmp")
-    tmp.write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
-    os.replace(tmp, target)
+    write_atomic(target, json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
     return target
 
 

@@ -223,7 +223,8 @@ def build_site(mode: str = "full", root: Path | None = None, out: Path | None = 
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     root = root or project_root()
     src_nbs = notebooks_dir(mode, root)
-    sources = sorted(p.stem for p in (root / "book").glob("ch[0-9][0-9]_*.py"))
+    from .reproduce import chapters
+    sources = [p.stem for p in chapters(root).values()]
     missing = [s for s in sources if not (src_nbs / f"{s}.ipynb").is_file()]
     # the committed full run may lack a chapter whose run is still to be made (it is named
     # on the index page); a smoke or quick site is built right after its run, whole

@@ -216,7 +216,7 @@ def _som_tag(sc: Scale, peg: str) -> str:
 
 def _learn_tag(sc: Scale, name: str) -> str:
     peg, som_peg = LEARNING[name]
-    timeout = sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout
+    timeout = _timeout(sc, peg)
     return _tag(_som_tag(sc, som_peg), name, _n_learning(sc, name), timeout,
                 sorted(LEARNER.items()), TIMEOUT_TERMINAL)
 
@@ -459,19 +459,31 @@ def _n_learning(sc: Scale, name: str) -> int:
             "triangle_square_som": sc.trisq_trials}[name]
 
 
+def _timeout(sc: Scale, peg: str) -> float:
+    """A learning run's timeout: the cylinder's, or the square's and the triangle's."""
+    return sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout
+
+
+def _learn(peg, perception, learner, n, mode, seed, stream, folder, *, control=None,
+           terminal=TIMEOUT_TERMINAL, progress=False, desc=None):
+    """``n`` learning trials of ``peg`` with its run's timeout, checkpointed in ``folder``,
+    on the random stream named ``stream``; the trial log."""
+    sc = scale(mode)
+    return run_trials(_env(peg, _timeout(sc, peg), control=control), perception,
+                      LearningPolicy(learner), n, seed=_key(stream, seed),
+                      checkpoint_dir=folder, checkpoint_every=sc.checkpoint_every,
+                      progress=progress, desc=desc, timeout_terminal=terminal)
+
+
 def _learning_task(name, mode, seed, progress=False):
     sc = scale(mode)
     peg, som_peg = LEARNING[name]
     perception = state_perception(peg, som_peg, mode, seed)
     learner = _learner(perception, peg)
-    n = _n_learning(sc, name)
-    timeout = sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout
     folder = cache_dir(mode) / f"learn_{name}_{_learn_tag(sc, name)}_s{seed}"
-    log = run_trials(_env(peg, timeout), perception, LearningPolicy(learner), n,
-                     seed=_key(f"learn_{name}", seed), checkpoint_dir=folder,
-                     checkpoint_every=sc.checkpoint_every, progress=progress, desc=name,
-                     timeout_terminal=TIMEOUT_TERMINAL)
-    return log, learner, perception, timeout
+    log = _learn(peg, perception, learner, _n_learning(sc, name), mode, seed, f"learn_{name}",
+                 folder, progress=progress, desc=name)
+    return log, learner, perception, _timeout(sc, peg)
 
 
 def learning_run(name: str, mode: str, seed: int = 0, progress: bool = True) -> LearningRun:
@@ -565,7 +577,7 @@ def tasks(mode: str, seed: int = 0) -> list[tuple]:
         out.append((("som", peg), (("som_data", peg),), 1.0))
     for name, (peg, som_peg) in LEARNING.items():
         n = _n_learning(sc, name)
-        t = sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout
+        t = _timeout(sc, peg)
         out.append((("learn", name), (("som", som_peg),), n * t * 0.95))
     out.append((("retrain",), (("learn", "cylinder"),), sc.cyl_retrain_trials * sc.cyl_timeout))
     for name, (_, _, run, n, timeout, _, _) in _evaluations(sc).items():
@@ -1130,7 +1142,7 @@ def seed_evaluations(mode: str, seeds=None) -> pd.DataFrame:
     rows = []
     for name in SEED_EVALS:
         peg, _, _, _, timeout, _, _ = _evaluations(sc)[name]
-        short = sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout
+        short = _timeout(sc, peg)
         rnd = evaluation(name.replace("learnt", "random"), mode, 0)
         for s in seeds:
             ev = evaluation(name, mode, int(s))
@@ -1249,7 +1261,7 @@ SWEEP_CONTROL = ("step_angle_deg", "explore_half_width", "step_length", "tangent
 SWEEP_PARAMS = (*SWEEP_LEARNER, "timeout_terminal", *SWEEP_CONTROL)
 
 
-def _sweep_setup(peg, param, value):
+def _sweep_setup(param, value):
     """The learner keywords, terminal-timeout flag and control settings of one sweep point."""
     from ..zebra import ControlParams
     learner_kw = dict(LEARNER)
@@ -1264,28 +1276,18 @@ def _sweep_setup(peg, param, value):
     return learner_kw, terminal, control
 
 
-def _sweep_folder(peg, param, value, trials, mode, seed) -> Path:
-    sc = scale(mode)
-    learner_kw, terminal, control = _sweep_setup(peg, param, value)
-    tag = _tag(peg, param, repr(value), trials, sorted(learner_kw.items()), terminal,
-               _som_tag(sc, peg), repr(control))
-    return cache_dir(mode) / f"sweep_{peg}_{param}_{tag}_s{seed}"
-
-
 def _sweep_task(peg, param, value, trials, mode, seed, progress=False):
     """One learning run of :func:`sweep`: ``peg`` with its own map of this seed, ``param``
     set to ``value``, the chapter's random stream of that peg's learning run (so that the
     chapter's own setting gives the chapter's run, trial for trial)."""
-    sc = scale(mode)
-    learner_kw, terminal, control = _sweep_setup(peg, param, value)
+    learner_kw, terminal, control = _sweep_setup(param, value)
     perception = state_perception(peg, peg, mode, seed)
     learner = QLearner(perception.n_states, PEG_ACTIONS[peg], **learner_kw)
-    timeout = sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout
-    log = run_trials(_env(peg, timeout, control=control), perception, LearningPolicy(learner),
-                     trials, seed=_key(f"learn_{peg}", seed),
-                     checkpoint_dir=_sweep_folder(peg, param, value, trials, mode, seed),
-                     checkpoint_every=sc.checkpoint_every, progress=progress,
-                     desc=f"{peg} {param}={value!r}", timeout_terminal=terminal)
+    tag = _tag(peg, param, repr(value), trials, sorted(learner_kw.items()), terminal,
+               _som_tag(scale(mode), peg), repr(control))
+    log = _learn(peg, perception, learner, trials, mode, seed, f"learn_{peg}",
+                 cache_dir(mode) / f"sweep_{peg}_{param}_{tag}_s{seed}", control=control,
+                 terminal=terminal, progress=progress, desc=f"{peg} {param}={value!r}")
     return log, learner
 
 
@@ -1309,7 +1311,7 @@ def sweep(peg: str, param: str, values, *, seeds=range(3), trials: int | None = 
         raise ValueError(f"unknown peg {peg!r}; expected one of {list(PEGS)}")
     if param not in SWEEP_PARAMS:
         raise ValueError(f"param must be one of {list(SWEEP_PARAMS)}, got {param!r}")
-    if peg == "cylinder" and param in ("step_angle_deg",):
+    if peg == "cylinder" and param == "step_angle_deg":
         raise ValueError("the cylinder makes no rotations: sweeping step_angle_deg changes "
                          "nothing")
     values = list(values)
@@ -1325,8 +1327,9 @@ def sweep(peg: str, param: str, values, *, seeds=range(3), trials: int | None = 
     if isinstance(block, bool) or not (isinstance(block, int) and block >= 1):
         raise ValueError(f"block must be a positive integer, got {block!r}")
     for v in values:                        # a bad value fails here, before any run
-        QLearner(2, 2, **_sweep_setup(peg, param, v)[0])
-    cost = n * (sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout)
+        QLearner(2, 2, **_sweep_setup(param, v)[0])
+    timeout = _timeout(sc, peg)
+    cost = n * timeout
     graph: dict = {}
     for s in seeds:
         data, som = ("seed", s, "som_data", peg), ("seed", s, "som", peg)
@@ -1335,7 +1338,6 @@ def sweep(peg: str, param: str, values, *, seeds=range(3), trials: int | None = 
         for v in values:
             graph[("seed", s, "sweep", peg, param, v, n)] = ((som,), cost)
     _execute(graph, mode, 0, workers, progress, scheduler, f"sweep {peg} {param}")
-    timeout = sc.cyl_timeout if peg == "cylinder" else sc.poly_timeout
     rows = []
     for s in seeds:
         for v in values:

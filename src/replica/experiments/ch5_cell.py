@@ -132,8 +132,9 @@ def correlation_survey(mode: str, seed: int = 0) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _capture_task(edge, gain, trials, timeout, seed):
+def _capture_task(job):
     from ..zebra import ControlParams
+    edge, gain, trials, timeout, seed = job
     env = PegInHoleEnv(Scene(peg="cylinder", edge_break=edge),
                        ControlParams(tangential_gain=gain), timeout=timeout, seed=seed)
     rng = np.random.default_rng([seed, round(edge * 1e6), round(gain * 1e7)])
@@ -156,18 +157,12 @@ def capture_sensitivity(mode: str, seed: int = 0, timeout: float = 20.0,
     :data:`CAPTURE_GAINS`), the two estimates that set how far off the hole the simulated peg
     is still caught. One row per configuration: trials, successes (%) and the median time of
     the successful trials (s). The same trial starts serve every configuration."""
-    from concurrent.futures import ProcessPoolExecutor
+    from . import map_tasks
 
-    if workers < 1:
-        raise ValueError(f"workers must be at least 1, got {workers}")
     sc = scale(mode)
     grid = [(e, g) for e in CAPTURE_EDGES for g in CAPTURE_GAINS]
     args = [(e, g, sc.capture_trials, timeout, seed) for e, g in grid]
-    if workers == 1:
-        parts = [_capture_task(*a) for a in args]
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as ex:
-            parts = list(ex.map(_capture_task, *zip(*args)))
+    parts = map_tasks(_capture_task, args, workers=workers, desc="capture", progress=False)
     df = pd.DataFrame([r for p in parts for r in p])
     return (df.groupby(["edge_break", "tangential_gain"])
               .apply(lambda g: pd.Series({"trials": len(g),

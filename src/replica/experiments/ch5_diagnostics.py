@@ -531,19 +531,25 @@ def oracle_rates(mode: str, seed: int = 0) -> pd.DataFrame:
 def markov_run(peg: str, mode: str, seed: int = 0, progress: bool = False):
     """The unchanged learner (the chapter's settings) on :class:`OracleState`, the Markov
     control state, in the chapter's cell: returns ``(log, learner)``; the learner's ceiling."""
-    from ..agent import LearningPolicy, run_trials
     from . import ch5
     sc = scale(mode)
     timeout = 20.0 if peg == "cylinder" else 30.0
     env = _variant_env(peg, "model", timeout)
-    state = OracleState(env)
-    learner = ch5._learner(state, peg)
     tag = ch5._tag(peg, sc.markov_trials, sorted(ch5.LEARNER.items()), ch5.TIMEOUT_TERMINAL)
-    log = run_trials(env, state, LearningPolicy(learner), sc.markov_trials,
-                     seed=ch5._key(f"markov_{peg}", seed),
-                     checkpoint_dir=ch5.cache_dir(mode) / f"markov_{peg}_{tag}_s{seed}",
-                     progress=progress, desc=f"markov {peg}",
-                     timeout_terminal=ch5.TIMEOUT_TERMINAL)
+    return _control_learning(env, OracleState(env), peg, f"markov_{peg}",
+                             f"markov_{peg}_{tag}", mode, seed, progress, f"markov {peg}")
+
+
+def _control_learning(env, state, peg, stream, folder, mode, seed, progress, desc):
+    """The chapter's learner on a control state for :attr:`Scale.markov_trials` trials,
+    checkpointed under the chapter's cache as ``folder``: ``(log, learner)``."""
+    from ..agent import LearningPolicy, run_trials
+    from . import ch5
+    learner = ch5._learner(state, peg)
+    log = run_trials(env, state, LearningPolicy(learner), scale(mode).markov_trials,
+                     seed=ch5._key(stream, seed),
+                     checkpoint_dir=ch5.cache_dir(mode) / f"{folder}_s{seed}",
+                     progress=progress, desc=desc, timeout_terminal=ch5.TIMEOUT_TERMINAL)
     return log, learner
 
 
@@ -551,26 +557,18 @@ def ablation_run(peg: str, name: str, mode: str, seed: int = 0, progress: bool =
     """The unchanged learner on :class:`FactoredState` ``ABLATIONS[name]`` (the chapter's
     perception, one part replaced by the truth) in the chapter's cell, for as many trials as
     :func:`markov_run`: returns ``(log, learner)``. Cached."""
-    from ..agent import LearningPolicy, run_trials
     from . import ch5
     if name not in ABLATIONS:
         raise ValueError(f"unknown ablation {name!r}; expected one of {sorted(ABLATIONS)}")
     if peg not in ("square", "triangle"):
         raise ValueError(f"ablations are for the square and the triangle, got {peg!r}")
-    sc = scale(mode)
     env = _variant_env(peg, "model", 30.0)
-    position, yaw = ABLATIONS[name]
-    state = FactoredState(env, ch5.state_perception(peg, peg, mode, seed), position, yaw)
-    learner = ch5._learner(state, peg)
-    tag = ch5._tag(peg, name, sc.markov_trials, sorted(ch5.LEARNER.items()),
+    state = FactoredState(env, ch5.state_perception(peg, peg, mode, seed), *ABLATIONS[name])
+    tag = ch5._tag(peg, name, scale(mode).markov_trials, sorted(ch5.LEARNER.items()),
                    ch5.TIMEOUT_TERMINAL, ch5._som_tag(ch5.scale(mode), peg))
-    slug = name.replace(" ", "-")
-    log = run_trials(env, state, LearningPolicy(learner), sc.markov_trials,
-                     seed=ch5._key(f"ablation_{peg}_{name}", seed),
-                     checkpoint_dir=ch5.cache_dir(mode) / f"ablation_{peg}_{slug}_{tag}_s{seed}",
-                     progress=progress, desc=f"{name} {peg}",
-                     timeout_terminal=ch5.TIMEOUT_TERMINAL)
-    return log, learner
+    return _control_learning(env, state, peg, f"ablation_{peg}_{name}",
+                             f"ablation_{peg}_{name.replace(' ', '-')}_{tag}", mode, seed,
+                             progress, f"{name} {peg}")
 
 
 def ablation_table(peg: str, mode: str, seed: int = 0, within: float = 30.0,
