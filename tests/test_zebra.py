@@ -453,3 +453,60 @@ def test_sensor_chain_refuses_anything_but_six_finite_values(bad):
         proc.reset(bad)
     with pytest.raises(ValueError, match="wrench must be 6 numbers|wrench must be finite"):
         ForceSensor().read(bad)
+
+
+def _square_trial(record: bool):
+    cell = Cell(Scene(peg="square"), seed=4)
+    cell.reset(offset=(0.0015, -0.001), yaw_error_deg=2.0)
+    cell.record = record
+    cell.approach()
+    cell.sense()
+    for k in range(30):   # > 4,096 sensed cycles: the noise block is refilled mid-primitive
+        if k % 3 == 2:
+            cell.compliant_move(rotation=1 if k % 2 else -1)
+        else:
+            cell.compliant_move(direction_deg=45.0 * k)
+        cell.pause()
+        cell.sense()
+    return cell
+
+
+def test_compiled_cycle_gives_the_same_numbers_one_cycle_at_a_time():
+    # recording runs the compiled loop one cycle per call; a plain run, a whole primitive
+    # per call: every quantity of the cell must agree to the bit
+    whole, single = _square_trial(False), _square_trial(True)
+    assert len(single.trace.time) > 4096
+    assert whole.time == single.time
+    np.testing.assert_array_equal(whole.signal, single.signal)
+    np.testing.assert_array_equal(whole.location, single.location)
+    np.testing.assert_array_equal(whole.data.qpos, single.data.qpos)
+    assert whole.sensor._next == single.sensor._next
+
+
+def test_compiled_sensor_chain_reads_the_generators_noise_in_order():
+    # the readings in the trace are the converter's counts of the true load plus the
+    # generator's normal draws, in order and across block boundaries, and the filtered
+    # values follow Eq. 5.1's recurrence on them
+    cell = _square_trial(True)
+    tr = cell.trace.arrays()
+    s, n = cell.sensor, len(tr["time"])
+    rng = np.random.default_rng(4)          # the cell's sensor seed
+    noise = np.concatenate([s.noise_lsb * rng.standard_normal((4096, 6)) for _ in range(5)])
+    reading = tr["raw"] + cell.processor.offset
+    # the reset's settling, the approach and the first sense drew before the trace started
+    starts = [k for k in range(2000) if np.allclose(
+        np.clip(np.rint(tr["true"] / s.lsb + noise[k:k + n]), -s.levels, s.levels - 1) * s.lsb,
+        reading, rtol=0, atol=1e-12)]
+    assert len(starts) == 1 and starts[0] > 60
+    b, a = butterworth()
+    y = tr["filtered"] + cell.processor.offset
+    pred = (b[0] * reading[2:] + b[1] * reading[1:-1] + b[2] * reading[:-2]
+            - a[1] * y[1:-1] - a[2] * y[:-2])
+    np.testing.assert_allclose(pred, y[2:], rtol=0, atol=1e-12)
+
+
+def test_cell_refuses_a_sensor_it_cannot_compile():
+    class Other:
+        pass
+    with pytest.raises(TypeError, match="ForceSensor"):
+        Cell(Scene(peg="cylinder"), sensor=Other())

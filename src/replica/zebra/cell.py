@@ -33,7 +33,8 @@ from numbers import Integral, Real
 import mujoco
 import numpy as np
 
-from .kinematics import _rot_error, _servo_to, chain_from_model
+from . import _cycles
+from .kinematics import _rot_error, chain_from_model
 from .scene import Scene, build_model
 from .sensor import KGF, ForceSensor, SignalProcessor
 
@@ -171,6 +172,9 @@ class Cell:
         self.data = mujoco.MjData(self.model)
         self.chain = chain_from_model(self.model)
         self.sensor = sensor if sensor is not None else ForceSensor(random_state=seed)
+        if not isinstance(self.sensor, ForceSensor):
+            raise TypeError(f"sensor must be a ForceSensor (the compiled cycle runs its noise, "
+                            f"converter and saturation), got {type(self.sensor).__name__}")
         self.processor = SignalProcessor()
         self.dt = 1.0 / self.scene.control_hz
         self.substeps = self.scene.substeps
@@ -185,10 +189,25 @@ class Cell:
         self._tip_from_sensor = (np.array(self.model.body("gripper").pos)
                                  + np.array(self.model.site("tool").pos))
         self.hole_rot = self.scene.hole_rotation
+        # the state the compiled cycle (replica.zebra._cycles) reads and updates in place
+        self._model_ptr = self.model._address
+        self._data_ptr = self.data._address
+        self._idx = np.array([self._site_force, self._site_torque, self._tool_site,
+                              self._tip_site], dtype=np.int64)
+        c = self.control
+        self._prm = np.array([self.dt, c.force_gain, c.force_setpoint, c.tangential_gain,
+                              c.rotational_gain, c.contact_lost, c.contact_gained,
+                              c.explore_half_width, math.radians(c.explore_half_angle_deg),
+                              c.rest_speed, 0.0, float(self.sensor.levels)])
+        self.p_cmd, self.p_start = np.zeros(3), np.zeros(3)
+        self.r_cmd, self.r_start = np.eye(3), np.eye(3)
+        self.q_cmd = np.zeros(self.chain.axes.shape[0])
+        self.raw = np.zeros(6)
+        self._yaw, self._clock = np.zeros(1), np.zeros(1)
+        self._true, self._vel, self._zero3 = np.zeros(6), np.zeros(6), np.zeros(3)
         self.record = False
         self.trace = Trace()
         self.phase = ""
-        self.time = 0.0
         self.reset()
 
     # ------------------------------------------------------------------ set-up
@@ -219,26 +238,39 @@ class Cell:
         d.qpos[:6] = q
         d.ctrl[:] = q
         mujoco.mj_forward(m, d)
-        self.q_cmd = q.copy()
-        self.p_cmd = p.copy()
-        self.r_cmd = r.copy()
-        self.p_start = p.copy()
-        self.r_start = r.copy()
-        self.yaw_cmd = 0.0
+        self.q_cmd[:] = q
+        self.p_cmd[:] = p
+        self.r_cmd[:] = r
+        self.p_start[:] = p
+        self.r_start[:] = r
+        self._yaw[0] = 0.0
         self.processor.reset(self._sample_true_load())
         self.trace = Trace()
         self.time = 0.0
         self.phase = "settle"
-        for _ in range(self.control.settle_cycles):
-            self._cycle(np.zeros(3), 0.0)
+        self._run(_cycles.FREE, self.control.settle_cycles)
         self.processor.record_weight()
-        self.raw = np.zeros(6)
+        self.raw[:] = 0.0
         self.trace = Trace()
         self.time = 0.0
         self.contact = False
         self.surface_z = None
 
     # ------------------------------------------------------------------ the cycle
+    @property
+    def yaw_cmd(self) -> float:
+        """The commanded rotation about the hole axis since the trial started (rad)."""
+        return float(self._yaw[0])
+
+    @property
+    def time(self) -> float:
+        """The cell's clock since the trial started (s)."""
+        return float(self._clock[0])
+
+    @time.setter
+    def time(self, value: float) -> None:
+        self._clock[0] = value
+
     def _sample_true_load(self) -> np.ndarray:
         sd = self.data.sensordata
         # MuJoCo reports what the flange exerts on the sensor's subtree; the environment's
@@ -246,70 +278,68 @@ class Cell:
         return -np.concatenate([sd[self._site_force:self._site_force + 3],
                                 sd[self._site_torque:self._site_torque + 3]])
 
+    def _run(self, kind: int, n: int, v_t=None, w: float = 0.0, start=None,
+             max_travel: float = 0.0) -> tuple[int, int]:
+        """Up to ``n`` cycles of a primitive (``_cycles.FREE`` ... ``_cycles.IDLE``) in the
+        compiled loop; returns ``(status, cycles run)``. With ``record`` on, the cycles run
+        one at a time and each is added to :attr:`trace`."""
+        v_t = self._zero3 if v_t is None else np.asarray(v_t, dtype=float)
+        start = self._zero3 if start is None else start
+        self._prm[10] = max_travel
+        step = 1 if self.record else n
+        done = 0
+        status = _cycles.DONE
+        while done < n:
+            status, k = self._cycles(kind, min(step, n - done), v_t, w, start)
+            done += k
+            if k and self.record:
+                self._record(kind)
+            if status == _cycles.NOISE:
+                self.sensor.next_block()
+                continue
+            if status == _cycles.NONFINITE:
+                # with MuJoCo's automatic reset disabled, bad accelerations show up as
+                # non-finite velocities
+                raise SimulationUnstable(
+                    f"the simulation diverged at t = {self.data.time:.4f} s (timestep "
+                    f"{self.model.opt.timestep} s); use a shorter timestep or softer contacts")
+            if status == _cycles.LOST_CONTROL:
+                err = float(np.linalg.norm(self.data.site_xpos[self._tool_site] - self.p_cmd))
+                raise SimulationUnstable(
+                    f"the tool is {err * 1e3:.1f} mm from its command at t = "
+                    f"{self.data.time:.4f} s: the arm lost control (a collision through a "
+                    "wall or an unreachable command)")
+            if status != _cycles.DONE:
+                break
+        return status, done
+
+    def _cycles(self, kind, n, v_t, w, start) -> tuple[int, int]:
+        d, s, p = self.data, self.sensor, self.processor
+        inext = np.array([s._next], dtype=np.int64)
+        status, k = _cycles.run_cycles(
+            kind, n, self._model_ptr, self._data_ptr, self.substeps, d.ctrl, d.qvel,
+            d.sensordata, d.site_xpos, self._idx, self.p_cmd, self.p_start, self.r_start,
+            self.r_cmd, self.q_cmd, self._yaw, self._clock, self.raw, p.b, p.a, p.z,
+            p.filtered, p.offset, s._block, inext, s.lsb, self.chain.offsets,
+            self.chain.rotations, self.chain.axes, self.chain.tool, self._prm, v_t, float(w),
+            start, self._true, self._vel)
+        s._next = int(inext[0])
+        return int(status), int(k)
+
+    def _record(self, kind: int) -> None:
+        t = self.trace
+        t.time.append(self.time)
+        t.raw.append(self.raw.copy())
+        t.filtered.append(self.processor.compensated)
+        t.true.append(self._true.copy())
+        t.tool.append(self.data.site_xpos[self._tip_site].copy())
+        t.phase.append(self.phase + ("*" if kind == _cycles.IDLE else ""))
+
     def _cycle(self, v_world: np.ndarray, yaw_rate: float) -> np.ndarray:
-        """One control cycle with a commanded tool velocity (base frame) and yaw rate."""
-        dt = self.dt
-        self.p_cmd = self.p_cmd + v_world * dt
-        if yaw_rate:
-            self.yaw_cmd += yaw_rate * dt
-            self.r_cmd = _rot_z(self.yaw_cmd) @ self.r_start
-        ch = self.chain
-        self.q_cmd = _servo_to(self.q_cmd, self.p_cmd, self.r_cmd, ch.offsets, ch.rotations,
-                               ch.axes, ch.tool, 1e-6, 1, 1e-12)
-        d = self.data
-        d.ctrl[:] = self.q_cmd
-        mujoco.mj_step(self.model, d, nstep=self.substeps)
-        self._check_stable()
-        return self._sense_sample(self._sample_true_load(), self.phase)
-
-    def _sense_sample(self, true: np.ndarray, phase: str) -> np.ndarray:
-        """The sensor chain for one cycle on the true load: read, filter, advance the clock,
-        and record the cycle when ``record`` is on. Returns the filtered signal."""
-        raw = self.sensor.read(true)
-        self.raw = raw - self.processor.offset
-        sig = self.processor.update(raw)
-        self.time += self.dt
-        if self.record:
-            t = self.trace
-            t.time.append(self.time)
-            t.raw.append(self.raw)
-            t.filtered.append(sig)
-            t.true.append(true)
-            t.tool.append(self.data.site_xpos[self._tip_site].copy())
-            t.phase.append(phase)
-        return sig
-
-    def _at_rest(self) -> bool:
-        d = self.data
-        v = np.zeros(6)
-        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_SITE, self._tip_site, v, 0)
-        c = self.control
-        return bool(np.linalg.norm(v[3:]) < c.rest_speed
-                    and abs(self._true_fz() - c.force_setpoint) < 0.02 * abs(c.force_setpoint))
-
-    def _true_fz(self) -> float:
-        return float(self._sample_true_load()[2] - self.processor.offset[2])
-
-    def _idle_cycles(self, n: int) -> None:
-        """Cycles with the physics held still: the sensor chain runs on the constant load."""
-        true = self._sample_true_load()
-        for _ in range(n):
-            self._sense_sample(true, self.phase + "*")
-
-    def _check_stable(self) -> None:
-        d = self.data
-        # with MuJoCo's automatic reset disabled, bad accelerations show up as non-finite
-        # velocities
-        if not math.isfinite(d.qvel.sum()):
-            raise SimulationUnstable(
-                f"the simulation diverged at t = {d.time:.4f} s (timestep "
-                f"{self.model.opt.timestep} s); use a shorter timestep or softer contacts")
-        e = d.site_xpos[self._tool_site] - self.p_cmd
-        err = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
-        if err > 0.02:
-            raise SimulationUnstable(
-                f"the tool is {err * 1e3:.1f} mm from its command at t = {d.time:.4f} s: the "
-                "arm lost control (a collision through a wall or an unreachable command)")
+        """One control cycle with a commanded tool velocity (base frame) and yaw rate;
+        returns the filtered, compensated signal."""
+        self._run(_cycles.FREE, 1, v_world, yaw_rate)
+        return self.signal
 
     @property
     def signal(self) -> np.ndarray:
@@ -358,27 +388,6 @@ class Cell:
     def _tool_axis(self) -> np.ndarray:
         return self.r_cmd[:, 2]
 
-    def _yaw_compliance(self) -> float:
-        """Damping control about the hole axis: yield to the torque about the tool axis."""
-        c = self.control
-        if not c.rotational_gain:
-            return 0.0
-        return c.rotational_gain * float(self.r_cmd[2, :] @ self.raw[3:])
-
-    def _normal_velocity(self, fz: float) -> np.ndarray:
-        """Force control along the tool axis: move along +z_tool when pressing too little.
-
-        The low-level loop runs on the unfiltered, weight-compensated sample of each cycle;
-        the 4 Hz filter serves perception (thresholds and features), where its lag is
-        harmless."""
-        c = self.control
-        r = self.r_cmd
-        v = c.force_gain * (fz - c.force_setpoint) * r[:, 2]
-        if c.tangential_gain:
-            f = self.raw
-            v = v + c.tangential_gain * (f[0] * r[:, 0] + f[1] * r[:, 1])
-        return v
-
     # ------------------------------------------------------------------ primitives
     def move_to(self, position, speed: float = 0.02, tol: float = 1e-6) -> MoveResult:
         """Position control: a straight line to ``position`` (base frame) at ``speed``."""
@@ -404,22 +413,24 @@ class Cell:
         c = self.control
         speed = speed or c.guarded_speed
         max_travel = max_travel if max_travel is not None else 3 * c.standoff + 0.02
+        if not speed > 0 or not max_travel >= 0:
+            raise ValueError(f"a guarded move needs speed > 0 and max_travel >= 0, got "
+                             f"{speed!r} and {max_travel!r}")
         self.phase = "guarded"
         v = speed * self._tool_axis()
         start = self.p_cmd.copy()
-        n = 0
-        while True:
-            sig = self._cycle(v, 0.0)
-            n += 1
-            travel = float(np.linalg.norm(self.p_cmd - start))
-            if sig[2] < c.contact_gained:
-                self.contact = True
-                if self.surface_z is None:
-                    self.surface_z = float(self.p_cmd[2])
-                return MoveResult(n, True, travel, "contact")
-            if travel >= max_travel:
-                self.contact = False
-                return MoveResult(n, False, travel, "travel")
+        bound = int(max_travel / (speed * self.dt)) + 10
+        status, n = self._run(_cycles.GUARDED, bound, v, 0.0, start, max_travel)
+        travel = float(np.linalg.norm(self.p_cmd - start))
+        if status == _cycles.STOP:
+            self.contact = True
+            if self.surface_z is None:
+                self.surface_z = float(self.p_cmd[2])
+            return MoveResult(n, True, travel, "contact")
+        if status != _cycles.TRAVEL:
+            raise RuntimeError(f"the guarded move did not end after {n} cycles")
+        self.contact = False
+        return MoveResult(n, False, travel, "travel")
 
     def approach(self) -> bool:
         """The guarded move from the nominal goal (Fig. 5.9): True if the peg fell
@@ -433,8 +444,7 @@ class Cell:
 
     def _hold(self, cycles: int, phase: str) -> None:
         self.phase = phase
-        for _ in range(cycles):
-            self._cycle(self._normal_velocity(self.raw[2]), self._yaw_compliance())
+        self._run(_cycles.HOLD, cycles)
 
     def sense(self) -> SenseResult:
         """Stop and read the sensor for ``sense_cycles``; the filtered wrench at the end.
@@ -450,11 +460,9 @@ class Cell:
         """
         c = self.control
         self.phase = "sense"
-        for k in range(c.sense_cycles):
-            if c.rest_skip and self._at_rest():
-                self._idle_cycles(c.sense_cycles - k)
-                break
-            self._cycle(self._normal_velocity(self.raw[2]), self._yaw_compliance())
+        status, k = self._run(_cycles.SENSE if c.rest_skip else _cycles.HOLD, c.sense_cycles)
+        if status == _cycles.AT_REST:
+            self._run(_cycles.IDLE, c.sense_cycles - k)
         sig = self.signal.copy()
         return SenseResult(sig, bool(sig[2] < self.control.contact_lost))
 
@@ -483,20 +491,10 @@ class Cell:
             v_t = np.zeros(3)
             w = rotation * math.radians(c.step_angle_deg) / duration
         self.phase = "act"
-        lim = c.explore_half_width
-        alim = math.radians(c.explore_half_angle_deg)
-        n = 0
-        for n in range(1, c.action_cycles + 1):
-            v = v_t.copy()
-            rel = self.p_cmd[:2] - self.p_start[:2] + v[:2] * self.dt
-            for k in range(2):
-                if abs(rel[k]) > lim:
-                    v[k] = 0.0
-            wz = w if abs(self.yaw_cmd + w * self.dt) <= alim else 0.0
-            sig = self._cycle(v + self._normal_velocity(self.raw[2]), wz + self._yaw_compliance())
-            if sig[2] > c.contact_lost:
-                self.contact = False
-                return MoveResult(n, False, 0.0, "contact lost")
+        status, n = self._run(_cycles.ACT, c.action_cycles, v_t, w)
+        if status == _cycles.STOP:
+            self.contact = False
+            return MoveResult(n, False, 0.0, "contact lost")
         return MoveResult(n, True, 0.0, "done")
 
     def detect_hole(self) -> bool:

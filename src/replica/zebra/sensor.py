@@ -81,11 +81,15 @@ class ForceSensor:
         self._block = np.empty((0, 6))
         self._next = 0
 
+    def next_block(self) -> None:
+        """Draw the next block of noise (4,096 samples) from the generator."""
+        self._block = self.noise_lsb * self.rng.standard_normal((4096, 6))
+        self._next = 0
+
     def noise(self) -> np.ndarray:
         """The next sample's noise in LSBs (6,), drawn in blocks from the generator."""
         if self._next >= len(self._block):
-            self._block = self.noise_lsb * self.rng.standard_normal((4096, 6))
-            self._next = 0
+            self.next_block()
         row = self._block[self._next]
         self._next += 1
         return row
