@@ -47,6 +47,24 @@ def _axis_angle(axis, angle):
     return r
 
 
+# 3x3 products written out: numba's ``@`` calls BLAS, whose overhead dominates at this size
+@numba.njit(cache=True)
+def _mm3(a, b):
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
+    return out
+
+
+@numba.njit(cache=True)
+def _mv3(a, v):
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = a[i, 0] * v[0] + a[i, 1] * v[1] + a[i, 2] * v[2]
+    return out
+
+
 @numba.njit(cache=True)
 def _forward(q, offs, rots, axes, tool):
     """Tool position, orientation and each joint's origin and axis, in the base frame."""
@@ -55,13 +73,13 @@ def _forward(q, offs, rots, axes, tool):
     jp = np.zeros((6, 3))
     jz = np.zeros((6, 3))
     for b in range(offs.shape[0]):
-        p = p + r @ offs[b]
-        r = r @ rots[b]
+        p = p + _mv3(r, offs[b])
+        r = _mm3(r, rots[b])
         if b < 6:
             jp[b] = p
-            jz[b] = r @ axes[b]
-            r = r @ _axis_angle(axes[b], q[b])
-    return p + r @ tool, r, jp, jz
+            jz[b] = _mv3(r, axes[b])
+            r = _mm3(r, _axis_angle(axes[b], q[b]))
+    return p + _mv3(r, tool), r, jp, jz
 
 
 @numba.njit(cache=True)
@@ -83,7 +101,7 @@ def _jacobian(q, offs, rots, axes, tool):
 @numba.njit(cache=True)
 def _rot_error(r_target, r):
     """Rotation vector (base frame) taking r to r_target: the logarithm of r_target r^T."""
-    e = r_target @ r.T
+    e = _mm3(r_target, r.T)
     v = np.array([e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]])
     c = min(1.0, max(-1.0, 0.5 * (e[0, 0] + e[1, 1] + e[2, 2] - 1.0)))
     angle = np.arccos(c)
@@ -104,11 +122,58 @@ def _rot_error(r_target, r):
 
 
 @numba.njit(cache=True)
+def _dls(jac, err, damping):
+    """The damped least-squares step J^T (J J^T + d^2 I)^-1 err, the 6x6 system solved by
+    its Cholesky factor (it is symmetric positive definite for d > 0), written out."""
+    n = jac.shape[0]
+    a = np.empty((n, n))
+    for i in range(n):
+        for j in range(i + 1):
+            t = 0.0
+            for k in range(jac.shape[1]):
+                t += jac[i, k] * jac[j, k]
+            a[i, j] = t
+    for i in range(n):
+        a[i, i] += damping * damping
+    L = np.zeros((n, n))
+    for j in range(n):
+        t = a[j, j]
+        for k in range(j):
+            t -= L[j, k] * L[j, k]
+        if not t > 0.0:
+            raise ValueError("the damped Jacobian system is not positive definite")
+        L[j, j] = np.sqrt(t)
+        for i in range(j + 1, n):
+            t = a[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / L[j, j]
+    y = np.empty(n)
+    for i in range(n):
+        t = err[i]
+        for k in range(i):
+            t -= L[i, k] * y[k]
+        y[i] = t / L[i, i]
+    x = np.empty(n)
+    for i in range(n - 1, -1, -1):
+        t = y[i]
+        for k in range(i + 1, n):
+            t -= L[k, i] * x[k]
+        x[i] = t / L[i, i]
+    out = np.zeros(jac.shape[1])
+    for k in range(jac.shape[1]):
+        t = 0.0
+        for i in range(n):
+            t += jac[i, k] * x[i]
+        out[k] = t
+    return out
+
+
+@numba.njit(cache=True)
 def _resolved_rate(q, twist, dt, offs, rots, axes, tool, damping):
     """Joint step for a tool twist (v, w) held for dt, by damped least squares."""
     _, _, jac = _jacobian(q, offs, rots, axes, tool)
-    a = jac @ jac.T + damping * damping * np.eye(6)
-    return q + jac.T @ np.linalg.solve(a, twist * dt)
+    return q + _dls(jac, twist * dt, damping)
 
 
 @numba.njit(cache=True)
@@ -121,8 +186,7 @@ def _servo_to(q, p_target, r_target, offs, rots, axes, tool, damping, iters, tol
         err[3:] = _rot_error(r_target, rt)
         if np.sqrt(np.sum(err * err)) < tol:
             break
-        a = jac @ jac.T + damping * damping * np.eye(6)
-        q = q + jac.T @ np.linalg.solve(a, err)
+        q = q + _dls(jac, err, damping)
     return q
 
 
