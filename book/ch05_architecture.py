@@ -126,7 +126,7 @@ claims.record("c5.2-corr-fy-mx", round(corr["Fy-Mx"], 3),
 
 # %%
 survey = ch5_cell.correlation_survey(mode, seed)
-replica.figures.save(survey, "ch5.2-correlations")
+replica.figures.save(ch5_cell.in_reader_units(survey), "ch5.2-correlations")
 survey.groupby("peg")[["Fx-My", "Fy-Mx", "Fz-Mx", "Fz-My"]].agg(["mean", "min", "max"]).round(3)
 
 # %% [markdown]
@@ -413,7 +413,8 @@ replica.figures.save(plotting.policy_map(pm, "cylinder: best action per (unit, r
                      "ch5.3-policy-cylinder")
 replica.figures.save(pm, "ch5.3-policy-cylinder")
 logs = ch5.trial_logs(mode, seed)
-replica.figures.save(pd.concat(logs.values(), ignore_index=True), "ch5.3-trials")
+replica.figures.save(ch5_cell.in_reader_units(pd.concat(logs.values(), ignore_index=True)),
+                     "ch5.3-trials")
 plt.close("all")
 print(f"visited states: {(pm.visits > 0).sum()} of {len(pm)}")
 
@@ -457,7 +458,8 @@ unit_dirs = pd.concat({peg: diag.unit_directions(diag.variant_samples(peg, "mode
                                                  ch5.state_perception(peg, peg, mode,
                                                                       seed).features)
                        for peg in ("cylinder", "square", "triangle")}, names=["peg"])
-replica.figures.save(unit_dirs.reset_index(level=0), "ch5.3-unit-directions")
+replica.figures.save(ch5_cell.in_reader_units(unit_dirs.reset_index(level=0)),
+                     "ch5.3-unit-directions")
 unit_dirs.groupby("peg")[["R", "yaw_positive"]].describe().round(2)
 
 # %% [markdown]
@@ -472,7 +474,7 @@ maps = {peg: diag.torque_maps(peg, mode, seed) for peg in ("square", "triangle")
 for peg, tm in maps.items():
     replica.figures.save(plotting.torque_map(tm, f"{peg}: Mz at rest"),
                          f"ch5.3-torque-map-{peg}")
-    replica.figures.save(tm, f"ch5.3-torque-map-{peg}")
+    replica.figures.save(ch5_cell.in_reader_units(tm), f"ch5.3-torque-map-{peg}")
 plt.close("all")
 
 # %% [markdown]

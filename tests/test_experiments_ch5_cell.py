@@ -1,6 +1,7 @@
 """Chapter 5's cell experiments: the typical insertion, its correlations, the filters."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from replica.experiments import ch5_cell
@@ -58,3 +59,18 @@ def test_capture_sensitivity_covers_the_grid():
     assert (table.median_time_s.dropna() < 20.0 + 2.0).all()
     with pytest.raises(ValueError, match="workers"):
         ch5_cell.capture_sensitivity("smoke", workers=0)
+
+
+def test_reader_units_scale_and_label_the_si_columns():
+    t = pd.DataFrame({"start_dx": [0.0015], "Fz": [-KGF * 0.15], "Mz": [0.002],
+                      "success": [True]})
+    r = ch5_cell.in_reader_units(t)
+    assert list(r.columns) == ["start dx (mm)", "Fz (kgf)", "Mz (N mm)", "success"]
+    assert r.iloc[0].tolist() == pytest.approx([1.5, -0.15, 2.0, True])
+    assert t["start_dx"].iloc[0] == 0.0015          # the input is left as it was
+    with pytest.raises(ValueError, match="not numeric"):
+        ch5_cell.in_reader_units(pd.DataFrame({"Mz": ["a"]}))
+    with pytest.raises(ValueError, match="already has"):
+        ch5_cell.in_reader_units(pd.DataFrame({"Mz": [1.0], "Mz (N mm)": [2.0]}))
+    with pytest.raises(TypeError, match="DataFrame"):
+        ch5_cell.in_reader_units([1, 2])

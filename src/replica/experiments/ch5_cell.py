@@ -23,9 +23,43 @@ from . import pick_scale
 __all__ = ["Scale", "SCALES", "scale", "towards_hole_policy", "typical_insertion",
            "contact_correlations", "correlation_survey", "spectra", "eq_5_1_table",
            "filter_comparison", "kinematic_frames", "render_views", "capture_sensitivity",
-           "CHANNELS", "CAPTURE_EDGES", "CAPTURE_GAINS"]
+           "CHANNELS", "CAPTURE_EDGES", "CAPTURE_GAINS", "READER_UNITS", "in_reader_units"]
 
 CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+
+#: the SI columns of the chapter's tables and how a reader reads them: lengths in mm, forces in
+#: kgf (the unit of the thesis's thresholds), torques in N mm, angles in degrees, times in s.
+#: column -> (label, factor from the stored SI value)
+READER_UNITS = {
+    "start_dx": ("start dx (mm)", 1e3), "start_dy": ("start dy (mm)", 1e3),
+    "start_yaw": ("start yaw (deg)", 1.0), "time": ("time (s)", 1.0),
+    "Fx": ("Fx (kgf)", 1.0 / KGF), "Fy": ("Fy (kgf)", 1.0 / KGF), "Fz": ("Fz (kgf)", 1.0 / KGF),
+    "Mx": ("Mx (N mm)", 1e3), "My": ("My (N mm)", 1e3), "Mz": ("Mz (N mm)", 1e3),
+    "cx": ("contact x (mm)", 1.0), "cy": ("contact y (mm)", 1.0),
+    "r_mm": ("offset (mm)", 1.0), "yaw": ("yaw error (deg)", 1.0),
+    "direction": ("direction (deg)", 1.0),
+}
+
+
+def in_reader_units(table: pd.DataFrame, units: dict | None = None) -> pd.DataFrame:
+    """A copy of ``table`` with the columns of :data:`READER_UNITS` (or ``units``) scaled to
+    the reader's units and labelled with them; the other columns are kept as they are. The
+    cached and computed tables stay in SI; this is for the tables a notebook saves."""
+    if not isinstance(table, pd.DataFrame):
+        raise TypeError(f"table must be a pandas DataFrame, got {type(table).__name__}")
+    units = READER_UNITS if units is None else units
+    out = table.copy()
+    rename = {}
+    for col, (label, factor) in units.items():
+        if col in out.columns:
+            if not pd.api.types.is_numeric_dtype(out[col]):
+                raise ValueError(f"column {col!r} is not numeric; cannot convert it to {label}")
+            out[col] = out[col] * factor
+            rename[col] = label
+    clash = set(rename.values()) & (set(out.columns) - set(rename))
+    if clash:
+        raise ValueError(f"the table already has columns {sorted(clash)}")
+    return out.rename(columns=rename)
 
 
 @dataclass(frozen=True)
