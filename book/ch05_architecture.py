@@ -513,19 +513,22 @@ for info_row in info[(info.source == "unit x region") & (info.variant == "model"
 display(oracle.round(1), markov.round(1), coverage.round(2))
 
 # %% [markdown]
-# Which missing fact stops the square's learner? The 2 x 2 ablation of its state: the
-# position part (SOM unit x xy region, or the true octant towards the hole) times the yaw part
-# (the thesis's angle segment of the accumulated rotation, or the true sign of the yaw error),
-# the same learner, cell and trial count as the Markov control. The thesis's state is the
-# chapter's learning run cut to that count.
+# Which missing fact stops the learner of the square and of the triangle? The 2 x 2 ablation
+# of each one's state: the position part (SOM unit x xy region, or the true octant towards the
+# hole) times the yaw part (the thesis's angle segment of the accumulated rotation, or the
+# true sign of the yaw error), the same learner, cell and trial count as the Markov control
+# (true x true). The thesis's state is the chapter's learning run cut to that count.
 
 # %%
-ablation = diag.ablation_table("square", mode, seed, within=sc5.poly_timeout)
-replica.figures.save(ablation, "ch5.3-ablation-square")
-for a in ablation.itertuples(index=False):
-    claims.control(f"square learner, {a.state} ({a.position} position, {a.yaw} yaw): last "
-                   f"{min(300, a.trials)} of {a.trials} trials within 30 s (%)",
-                   round(a[6], 1), note=f"{a.states} states")
+ablations = {peg: diag.ablation_table(peg, mode, seed, within=sc5.poly_timeout)
+             for peg in ("square", "triangle")}
+for peg, ablation in ablations.items():
+    replica.figures.save(ablation, f"ch5.3-ablation-{peg}")
+    for a in ablation.itertuples(index=False):
+        claims.control(f"{peg} learner, {a.state} ({a.position} position, {a.yaw} yaw): last "
+                       f"{min(300, a.trials)} of {a.trials} trials within 30 s (%)",
+                       round(a[6], 1), note=f"{a.states} states")
+pd.concat(ablations, names=["peg"]).round(1)
 
 # %% [markdown]
 # Does learning help the easy starts and the hard ones alike? Success by the start's yaw error

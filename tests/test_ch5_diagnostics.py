@@ -283,3 +283,15 @@ def test_factored_state_refuses_what_it_cannot_build(square_env):
         D.ablation_run("square", "true everything", "smoke")
     with pytest.raises(ValueError, match="square and the triangle"):
         D.ablation_run("cylinder", "true octant", "smoke")
+
+
+def test_ablation_table_has_the_four_corners_for_the_triangle(tmp_path, monkeypatch):
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
+    t = D.ablation_table("triangle", "smoke")
+    assert [(r.position, r.yaw) for r in t.itertuples()] == [
+        ("perceived", "perceived"), ("perceived", "true"), ("true", "perceived"),
+        ("true", "true")]
+    assert t.state.tolist() == ["thesis state", "true yaw sign", "true octant", "Markov state"]
+    assert t.states.tolist() == [648, 648, 27, 27]   # 24 units x 9 regions x 3 yaw rows
+    assert (t.trials == D.scale("smoke").markov_trials).all()
+    assert t[["first (%)", "last (%)"]].apply(lambda c: c.between(0, 100)).all().all()

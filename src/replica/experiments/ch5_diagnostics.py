@@ -585,9 +585,8 @@ def ablation_table(peg: str, mode: str, seed: int = 0, within: float = 30.0,
     for name, parts in ABLATIONS.items():
         log, learner = ablation_run(peg, name, mode, seed)
         runs[parts] = (log, learner, name)
-    if peg == "square":
-        log, learner = markov_run(peg, mode, seed)
-        runs[("true", "true")] = (log, learner, "Markov state")
+    log, learner = markov_run(peg, mode, seed)
+    runs[("true", "true")] = (log, learner, "Markov state")
     rows = []
     for (position, yaw), (log, learner, label) in runs.items():
         k = len(log)
