@@ -22,9 +22,13 @@ PYTHON = "3.11"
 def tests(session):
     """The test suite, including a smoke execution of every chapter notebook, the
     Stable-Baselines3 runs on the gymnasium environments (extra ``rl``) and the book site's
-    build and browser checks (extra ``site``)."""
+    build and browser checks (extra ``site``). The test files run in parallel, one process
+    per core (pytest-xdist; the tests of one file share a process, so the chapter notebooks,
+    which write one mode's figures and ledger, run one after the other); arguments after
+    ``--`` replace that default (``nox -s tests -- -n 0 -x`` runs serially)."""
     session.install("-e", ".[test,rl,site]")
-    session.run("python", "-m", "pytest", *session.posargs)
+    args = session.posargs or ["-n", "auto", "--dist", "loadfile"]
+    session.run("python", "-m", "pytest", *args)
 
 
 @nox.session(python=PYTHON)
