@@ -575,16 +575,16 @@ def _why_poly(peg):
     rows = info[(info.peg == peg) & (info.variant == "model")
                 & (info.source == "unit x region")].set_index("target")
     share = {t: rows.loc[t, "I"] / rows.loc[t, "H"] for t in rows.index}
-    mk = ch5.success_rate(mk_log, within=sc5.poly_timeout, last=min(300, len(mk_log)))
+    ab = ablations[peg].set_index("state")
     return (f"the thesis's state (unit x region) removes {share.get('octant', np.nan):.0%} of "
             f"the uncertainty of the direction to the hole and "
             f"{share.get('yaw_sign', np.nan):.0%} of the yaw sign's in random {peg} trials "
             f"(plug-in estimates); the oracle policy inserts "
             f"{oracle.set_index('peg').loc[peg, 'within 30 s (%)']:.0f}% within 30 s and "
-            f"the same learner on a Markov state ends at {mk:.0f}% (square), so the limit is "
-            "what the perceived state tells, not the actions, the physics or the learner; "
-            "in the square's ablation at " + f"{int(ablation.trials.max())} trials the "
-            + ", ".join(f"{a.state} ends at {a[6]:.0f}%" for a in ablation.itertuples(index=False))
+            f"the same learner on a Markov state ends at {ab.loc['Markov state', 'last (%)']:.0f}%,"
+            " so the limit is what the perceived state tells, not the actions, the physics or "
+            f"the learner; in the {peg}'s ablation at {int(ab.trials.max())} trials the "
+            + ", ".join(f"{name} ends at {r['last (%)']:.0f}%" for name, r in ab.iterrows())
             + " (see 'Why it learns')")
 
 
