@@ -1,4 +1,5 @@
-"""Shared fixtures: where the project's shared inputs (../shared beside the project) lie."""
+"""Shared fixtures: where the project's shared inputs (../shared beside the project) lie; the
+longest test files first."""
 
 from pathlib import Path
 
@@ -21,3 +22,13 @@ def sompak_ref(shared_dir) -> Path:
     if not path.is_dir():
         pytest.skip(f"SOM_PAK reference runs are not at {path}")
     return path
+
+
+#: test files that take minutes, collected first: with the files spread over processes
+#: (``nox -s tests``: pytest-xdist, ``--dist loadfile``) the longest then start at once
+#: instead of ending the run alone
+LONG_FILES = ("test_notebooks.py",)
+
+
+def pytest_collection_modifyitems(config, items):
+    items.sort(key=lambda item: item.path.name not in LONG_FILES)   # a stable sort
