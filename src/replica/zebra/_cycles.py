@@ -23,7 +23,8 @@ import numba
 import numpy as np
 from numba import types
 
-from .kinematics import _servo_to
+from .kinematics import _mm3, _servo_to
+from .sensor import _convert, _filter_step
 
 __all__ = ["run_cycles", "FREE", "HOLD", "SENSE", "ACT", "GUARDED", "IDLE", "DONE", "STOP",
            "TRAVEL", "AT_REST", "NOISE", "NONFINITE", "LOST_CONTROL", "PRM"]
@@ -84,20 +85,13 @@ def _true_load(sens, i_force, i_torque, out):
 
 @numba.njit(cache=True)
 def _sense(true, noise, row, lsb, levels, fb, fa, fz, filt, offset, raw, clock, dt):
-    """One reading of the sensor chain on the true load: noise, converter counts and
-    saturation; the unfiltered compensated sample into ``raw``, the filtered one into
-    ``filt`` (direct form II transposed, delays ``fz``); the clock advances one cycle."""
-    nz = fz.shape[0]
+    """One reading of the sensor chain on the true load (the sensor's own compiled converter
+    and filter): the unfiltered compensated sample into ``raw``, the filtered one into
+    ``filt``; the clock advances one cycle."""
+    _convert(true, noise[row], lsb, levels, raw)
+    _filter_step(fb, fa, fz, raw, filt)
     for ch in range(6):
-        c = np.rint(true[ch] / lsb[ch] + noise[row, ch])
-        c = min(max(c, -levels), levels - 1)
-        x = c * lsb[ch]
-        raw[ch] = x - offset[ch]
-        yc = fb[0] * x + fz[0, ch]
-        for i in range(nz - 1):
-            fz[i, ch] = fb[i + 1] * x + fz[i + 1, ch] - fa[i + 1] * yc
-        fz[nz - 1, ch] = fb[nz] * x - fa[nz] * yc
-        filt[ch] = yc
+        raw[ch] = raw[ch] - offset[ch]
     clock[0] = clock[0] + dt
 
 
@@ -190,10 +184,7 @@ def run_cycles(kind, n, model, data, substeps, ctrl, qvel, sens, site_xpos, idx,
             rz[2, 0] = 0.0
             rz[2, 1] = 0.0
             rz[2, 2] = 1.0
-            for i in range(3):
-                for j in range(3):
-                    r_cmd[i, j] = (rz[i, 0] * r_start[0, j] + rz[i, 1] * r_start[1, j]
-                                   + rz[i, 2] * r_start[2, j])
+            r_cmd[:, :] = _mm3(rz, r_start)
         q = _servo_to(q_cmd, p_cmd, r_cmd, offs, rots, axes, tool, 1e-6, 1, 1e-12)
         for i in range(q.shape[0]):
             q_cmd[i] = q[i]

@@ -272,11 +272,9 @@ class Cell:
         self._clock[0] = value
 
     def _sample_true_load(self) -> np.ndarray:
-        sd = self.data.sensordata
-        # MuJoCo reports what the flange exerts on the sensor's subtree; the environment's
-        # load on the tool is its opposite.
-        return -np.concatenate([sd[self._site_force:self._site_force + 3],
-                                sd[self._site_torque:self._site_torque + 3]])
+        out = np.empty(6)
+        _cycles._true_load(self.data.sensordata, self._site_force, self._site_torque, out)
+        return out
 
     def _run(self, kind: int, n: int, v_t=None, w: float = 0.0, start=None,
              max_travel: float = 0.0) -> tuple[int, int]:
