@@ -442,6 +442,26 @@ def test_rest_skip_reads_what_the_full_physics_reads():
     np.testing.assert_allclose(out[0][3:], out[1][3:], atol=0.004)
 
 
+@pytest.mark.parametrize("direction", [180.0, 90.0])
+def test_rest_skip_after_a_move_keeps_the_damping_that_relieves_its_preload(direction):
+    """After a compliant step the contact holds a tangential preload that the damping across
+    the tool axis relieves while the robot senses. The rest skip must not freeze it: the
+    reading after the step is the stepped physics' reading (the tool stops long before its
+    command does; holding the physics still from then on kept up to 0.4 N of preload, about
+    0.03 N m of torque at the sensor)."""
+    out = []
+    for skip in (True, False):
+        cell = Cell(Scene(peg="square"), ControlParams(rest_skip=skip), seed=4)
+        cell.reset(offset=(0.0, 0.002), seed=4)
+        cell.approach()
+        cell.sense()
+        cell.compliant_move(direction_deg=direction)
+        cell.pause()
+        out.append(cell.sense().wrench)
+    np.testing.assert_allclose(out[0][:3], out[1][:3], atol=0.02 * KGF)
+    np.testing.assert_allclose(out[0][3:], out[1][3:], atol=0.004)
+
+
 @pytest.mark.parametrize("bad", [np.zeros(3), np.zeros((2, 6)), [0, 0, 0, 0, 0, np.nan]])
 def test_sensor_chain_refuses_anything_but_six_finite_values(bad):
     from replica.zebra import ForceSensor, SignalProcessor

@@ -71,7 +71,7 @@ LOST_CONTROL = 6  # the tool is more than 2 cm from its command after the cycle
 #: the order of the cycle's parameters in the ``prm`` array
 PRM = ("dt", "force_gain", "force_setpoint", "tangential_gain", "rotational_gain",
        "contact_lost", "contact_gained", "half_width", "half_angle", "rest_speed",
-       "max_travel", "levels")
+       "max_travel", "levels", "rest_load")
 
 
 @numba.njit(cache=True)
@@ -120,6 +120,7 @@ def run_cycles(kind, n, model, data, substeps, ctrl, qvel, sens, site_xpos, idx,
     rest_speed = prm[9]
     max_travel = prm[10]
     levels = prm[11]
+    rest_load = prm[12]
     i_force = idx[0]
     i_torque = idx[1]
     tool_site = idx[2]
@@ -139,7 +140,13 @@ def run_cycles(kind, n, model, data, substeps, ctrl, qvel, sens, site_xpos, idx,
             _mj_object_velocity(model, data, _OBJ_SITE, tip_site, vel.ctypes.data, 0)
             speed = np.sqrt(vel[3] * vel[3] + vel[4] * vel[4] + vel[5] * vel[5])
             fz_true = -sens[i_force + 2] - offset[2]
-            if speed < rest_speed and abs(fz_true - setpoint) < 0.02 * abs(setpoint):
+            # at rest: the tool still, the normal force at its set point, and no tangential
+            # load left for the damping across the tool axis to relieve (a preload the last
+            # motion left in the contact: held still, it would stay in the reading)
+            fx_true = -sens[i_force] - offset[0]
+            fy_true = -sens[i_force + 1] - offset[1]
+            if (speed < rest_speed and np.sqrt(fx_true * fx_true + fy_true * fy_true) < rest_load
+                    and abs(fz_true - setpoint) < 0.02 * abs(setpoint)):
                 return AT_REST, k
         # the commanded tool velocity and yaw rate of this cycle
         wz = 0.0

@@ -83,6 +83,10 @@ class ControlParams:
     settle_cycles: int = 60               # cycles to settle and record the weight at reset
     rest_skip: bool = True                # while sensing at rest, hold the physics still
     rest_speed: float = 2e-5              # m/s: the tool counts as at rest below this speed
+    # N: ... and the tangential load below this (the damping across the tool axis relieves a
+    # larger one: a preload left by the last motion that holding the physics still would keep;
+    # 5 mN is about 0.6 mN m at the sensor, under half a torque step)
+    rest_load: float = 0.005
 
     def __post_init__(self):
         for f in fields(self):
@@ -104,7 +108,8 @@ class ControlParams:
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be at least 1")
         for name in ("step_length", "guarded_speed", "standoff", "insertion_depth",
-                     "explore_half_width", "force_gain", "step_angle_deg"):
+                     "explore_half_width", "force_gain", "step_angle_deg", "rest_speed",
+                     "rest_load"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive")
 
@@ -198,7 +203,7 @@ class Cell:
         self._prm = np.array([self.dt, c.force_gain, c.force_setpoint, c.tangential_gain,
                               c.rotational_gain, c.contact_lost, c.contact_gained,
                               c.explore_half_width, math.radians(c.explore_half_angle_deg),
-                              c.rest_speed, 0.0, float(self.sensor.levels)])
+                              c.rest_speed, 0.0, float(self.sensor.levels), c.rest_load])
         self.p_cmd, self.p_start = np.zeros(3), np.zeros(3)
         self.r_cmd, self.r_start = np.eye(3), np.eye(3)
         self.q_cmd = np.zeros(self.chain.axes.shape[0])
@@ -448,8 +453,10 @@ class Cell:
         """Stop and read the sensor for ``sense_cycles``; the filtered wrench at the end.
 
         With ``rest_skip`` (the default), once the tool is at rest (speed below
-        ``rest_speed`` and the normal force within 2% of its set point) the remaining cycles
-        keep the physical state as it is: the true load stays constant while the sensor's
+        ``rest_speed``, the normal force within 2% of its set point, and the tangential load
+        below ``rest_load``, so that the damping across the tool axis has no preload left to
+        relieve) the remaining cycles keep the physical state as it is: the true load stays
+        constant while the sensor's
         noise, converter and filter run on every cycle. The robot is stopped while it senses
         (Sect. 5.3), so this saves the physics of a state that no longer changes. It also
         leaves out the slow creep of MuJoCo's soft friction, under which a contact that should
