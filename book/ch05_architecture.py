@@ -478,6 +478,29 @@ for peg, tm in maps.items():
 plt.close("all")
 
 # %% [markdown]
+# What a reading remembers of the motion before it. The peg is brought down at a known pose
+# and steps once (each of the 8 translations), with the trial's pause and sensing; then it is
+# brought straight down at the pose the step reached and sensed with no motion before. A
+# reading that tells only where the peg is gives the same torques both times. The damping
+# across the tool axis (Fig. 5.11) relieves the preload a step leaves in the contact while the
+# robot pauses and senses; the cell holds its physics still during the sensing only once that
+# load is under 5 mN (`ControlParams.rest_load`; holding it still as soon as the tool stopped
+# kept a memory of the step as large as the signal itself, see the model's README).
+
+# %%
+memory = pd.concat({peg: diag.sensing_memory(peg, seed=seed) for peg in ch5.PEGS},
+                   names=["peg"]).reset_index(level=0)
+replica.figures.save(ch5_cell.in_reader_units(memory), "ch5.3-sensing-memory")
+memory_summary = memory.assign(
+    at_rest=np.hypot(memory.Mx_static, memory.My_static)).groupby("peg")[
+    ["memory", "at_rest", "Ft_after", "Ft_static"]].median()
+ch5_cell.in_reader_units(memory_summary,
+                         {"memory": ("median memory of the step (N mm)", 1e3),
+                          "at_rest": ("median |(Mx, My)| at rest (N mm)", 1e3),
+                          "Ft_after": ("median Ft after the step (N)", 1.0),
+                          "Ft_static": ("median Ft at rest (N)", 1.0)}).round(2)
+
+# %% [markdown]
 # Controls (not thesis experiments): a policy that knows the true offset and yaw error shows
 # what the actions and the physics allow; the unchanged learner on a 27-state Markov state
 # (the octant towards the hole or "near", times the sign of the yaw error) shows what it

@@ -234,6 +234,22 @@ def test_torque_map_shows_the_yaw_error_in_mz():
     assert neg < -1e-3 < 1e-3 < pos
 
 
+def test_sensing_memory_a_reading_after_a_step_is_the_reading_at_rest():
+    """After a step, the pause and the sensing leave the torques within a few 1e-3 N m of
+    those read at the same pose with no motion before (the damping relieves the step's
+    preload): the reading tells where the peg is, not which way it last moved. With the
+    preload held (the physics stilled while a tangential load remained) the median was about
+    7e-3 N m at this pose, the size of the signal."""
+    m = D.sensing_memory("square", offsets_mm=(2.0,), directions_deg=(90.0,))
+    assert set(m.action) == set(range(8)), m
+    assert {"memory", "Mx_after", "Mx_static", "Ft_after", "Ft_static"} <= set(m.columns)
+    np.testing.assert_allclose(m.memory, np.hypot(m.Mx_after - m.Mx_static,
+                                                  m.My_after - m.My_static))
+    assert m.memory.median() < 0.005, m.memory.describe()
+    static = np.hypot(m.Mx_static, m.My_static)
+    assert static.median() > 3 * m.memory.median()
+
+
 class _UnitOfMz:
     """Features: the sign of Mz (2 units)."""
 

@@ -38,6 +38,12 @@ READER_UNITS = {
     "cx": ("contact x (mm)", 1.0), "cy": ("contact y (mm)", 1.0),
     "r_mm": ("offset (mm)", 1.0), "yaw": ("yaw error (deg)", 1.0),
     "direction": ("direction (deg)", 1.0),
+    "action_direction": ("action direction (deg)", 1.0),
+    "Mx_after": ("Mx after the step (N mm)", 1e3), "My_after": ("My after the step (N mm)", 1e3),
+    "Mx_static": ("Mx at rest (N mm)", 1e3), "My_static": ("My at rest (N mm)", 1e3),
+    "memory": ("memory of the step (N mm)", 1e3),
+    "Ft_after": ("Ft after the step (kgf)", 1.0 / KGF),
+    "Ft_static": ("Ft at rest (kgf)", 1.0 / KGF),
 }
 
 

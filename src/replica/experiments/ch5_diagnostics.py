@@ -17,6 +17,8 @@ and the cell can do:
   that never changes is a constant feature);
 - :func:`torque_map`: the filtered torques at rest over a grid of offsets and yaw errors,
   with the number of contacts MuJoCo reports (the contact model's part in the signal);
+- :func:`sensing_memory`: how much a reading after a step differs from the reading at the
+  same pose with no motion before it (what the torques remember of the last action);
 - :func:`oracle_policy` and :class:`OracleState`: a policy that knows the true offset and yaw
   (what the actions and the physics allow), and a 27-state Markov state for the unchanged
   :class:`~replica.agent.QLearner` (what the learner does with a state that tells the
@@ -45,7 +47,8 @@ from ..agent import (
 )
 
 __all__ = ["sensing_samples", "state_information", "entropy_bits", "conditional_entropy_bits",
-           "angle_segment_occupancy", "unit_directions", "torque_map", "oracle_policy",
+           "angle_segment_occupancy", "unit_directions", "torque_map", "sensing_memory",
+           "oracle_policy",
            "OracleState", "FactoredState", "ABLATIONS", "ablation_run", "ablation_table",
            "table_coverage", "offset_octant", "SAMPLE_COLUMNS", "Scale", "SCALES", "scale",
            "VARIANTS", "variant_samples", "variant_perception", "information_table",
@@ -259,6 +262,54 @@ def torque_map(peg: str, offsets_mm, yaws_deg, *, directions_deg=(0.0, 90.0, 180
                              "inserted": bool(info["success"]), "Mx": t[0], "My": t[1],
                              "Mz": t[2], "Fz": obs["force"][2], "n_contacts": len(pos),
                              "cx": cxy[0], "cy": cxy[1]})
+    return pd.DataFrame(rows)
+
+
+def sensing_memory(peg: str, offsets_mm=(2.0, 3.0), directions_deg=(0.0, 90.0, 180.0, 270.0),
+                   *, scene_kw: dict | None = None, control=None, seed: int = 0) -> pd.DataFrame:
+    """What a reading remembers of the motion before it.
+
+    For every start pose (an offset radius, mm, along a direction, degrees in the hole frame;
+    no yaw error) and every translation action, the peg is brought down at the pose and
+    steps once, with the trial's pause and sensing after it; then it is brought straight down
+    at the pose the step reached and sensed with no motion before. A reading that tells only
+    where the peg is gives the same torques both times; the difference is what the reading
+    keeps of the step (a tangential preload in the contact that the damping has not yet
+    relieved). Columns: ``r_mm``, ``direction``, ``action``, ``Mx_after``, ``My_after``,
+    ``Mx_static``, ``My_static`` and ``memory`` (the norm of the difference of (Mx, My)), all
+    in N m, and the tangential force after the step and at rest, ``Ft_after`` and
+    ``Ft_static`` (N). Steps that found the hole are left out."""
+    from ..zebra import DIRECTIONS_DEG, PegInHoleEnv, Scene
+    env = PegInHoleEnv(Scene(peg=peg, **(scene_kw or {})), control, timeout=5.0, seed=seed)
+    hole_yaw = math.radians(env.scene.hole_yaw_deg)
+    frame_yaw = env.scene.hole_yaw_deg if env.action_frame == "hole" else 0.0
+    rows = []
+    for r in offsets_mm:
+        for d in directions_deg:
+            a = math.radians(d) + hole_yaw
+            off = (r * 1e-3 * math.cos(a), r * 1e-3 * math.sin(a))
+            for action in range(8):
+                obs, info = env.reset(seed=seed, options={"offset": off, "yaw_error_deg": 0.0})
+                if info["success"]:
+                    continue
+                obs, _, term, _, info = env.step(action)
+                if term:
+                    continue
+                after_t, after_f = obs["torque"].copy(), obs["force"].copy()
+                reached = env.cell.peg_offset()
+                yaw = env.cell.true_yaw_error_deg() if peg != "cylinder" else 0.0
+                obs, info = env.reset(seed=seed, options={"offset": (reached[0], reached[1]),
+                                                          "yaw_error_deg": yaw})
+                if info["success"]:
+                    continue
+                st_t, st_f = obs["torque"], obs["force"]
+                rows.append({"r_mm": r, "direction": d, "action": action,
+                             "action_direction": (DIRECTIONS_DEG[action] + frame_yaw) % 360,
+                             "Mx_after": after_t[0], "My_after": after_t[1],
+                             "Mx_static": st_t[0], "My_static": st_t[1],
+                             "memory": float(np.hypot(*(after_t[:2] - st_t[:2]))),
+                             "Ft_after": float(np.hypot(*after_f[:2])),
+                             "Ft_static": float(np.hypot(*st_f[:2]))})
     return pd.DataFrame(rows)
 
 
