@@ -17,7 +17,10 @@ def test_typical_insertion_succeeds_and_records_every_cycle(insertion):
     df, info = insertion
     assert info["success"] and info["steps"] >= 2
     assert np.allclose(np.diff(df.time), 1 / 140)
-    assert set(df.phase) == {"guarded", "sense", "sense*", "act", "pause"}
+    # "sense*": sensing cycles with the physics held still (the rest skip), when the contact's
+    # tangential load has been relieved before the sensing ends
+    assert {"guarded", "sense", "act", "pause"} <= set(df.phase) <= {"guarded", "sense",
+                                                                      "sense*", "act", "pause"}
     assert df.tip_depth.iloc[-1] >= 0.0099          # ends 10 mm inside the hole
 
 
@@ -45,7 +48,12 @@ def test_spectra_and_eq_table(insertion):
     assert psd.filtered[high].sum() < 2e-2 * psd.raw[high].sum()
     eq = ch5_cell.eq_5_1_table().set_index("coefficient")
     assert eq.loc["a1", "designed_4dp"] == -1.7473 and eq.loc["b1", "designed_4dp"] == 0.0143
-    assert abs(insertion[0].Fz[insertion[0].phase == "sense*"].mean() / KGF + 0.15) < 0.02
+    # the readings the agent gets (the last cycle of each sensing phase): the normal force
+    # held at its set point of -0.15 kgf
+    sensing = insertion[0].phase.isin(["sense", "sense*"]).to_numpy()
+    last = sensing & ~np.r_[sensing[1:], False]
+    assert last.sum() >= 2
+    assert abs(insertion[0].Fz[last].mean() / KGF + 0.15) < 0.02
 
 
 def test_capture_sensitivity_covers_the_grid():
