@@ -236,6 +236,13 @@ def angle_segment_occupancy(samples: pd.DataFrame,
                      index=pd.Index(range(n), name="angle segment"), name="share")
 
 
+def _pose_offset(env, r_mm: float, direction_deg: float) -> tuple[float, float]:
+    """The base-frame offset (m) of a pose ``r_mm`` from the hole along ``direction_deg``
+    (degrees in the hole frame)."""
+    a = math.radians(direction_deg + env.scene.hole_yaw_deg)
+    return (r_mm * 1e-3 * math.cos(a), r_mm * 1e-3 * math.sin(a))
+
+
 def torque_map(peg: str, offsets_mm, yaws_deg, *, directions_deg=(0.0, 90.0, 180.0, 270.0),
                scene_kw: dict | None = None, control=None, seed: int = 0) -> pd.DataFrame:
     """The filtered torques at rest for static placements of ``peg``: for every offset
@@ -246,12 +253,10 @@ def torque_map(peg: str, offsets_mm, yaws_deg, *, directions_deg=(0.0, 90.0, 180
     relative to the hole axis)."""
     from ..zebra import PegInHoleEnv, Scene
     env = PegInHoleEnv(Scene(peg=peg, **(scene_kw or {})), control, timeout=5.0, seed=seed)
-    hole_yaw = math.radians(env.scene.hole_yaw_deg)
     rows = []
     for r in offsets_mm:
         for d in directions_deg:
-            a = math.radians(d) + hole_yaw
-            off = (r * 1e-3 * math.cos(a), r * 1e-3 * math.sin(a))
+            off = _pose_offset(env, r, d)
             for y in yaws_deg:
                 obs, info = env.reset(seed=seed, options={"offset": off, "yaw_error_deg": y})
                 c = env.cell
@@ -281,13 +286,11 @@ def sensing_memory(peg: str, offsets_mm=(2.0, 3.0), directions_deg=(0.0, 90.0, 1
     ``Ft_static`` (N). Steps that found the hole are left out."""
     from ..zebra import DIRECTIONS_DEG, PegInHoleEnv, Scene
     env = PegInHoleEnv(Scene(peg=peg, **(scene_kw or {})), control, timeout=5.0, seed=seed)
-    hole_yaw = math.radians(env.scene.hole_yaw_deg)
     frame_yaw = env.scene.hole_yaw_deg if env.action_frame == "hole" else 0.0
     rows = []
     for r in offsets_mm:
         for d in directions_deg:
-            a = math.radians(d) + hole_yaw
-            off = (r * 1e-3 * math.cos(a), r * 1e-3 * math.sin(a))
+            off = _pose_offset(env, r, d)
             for action in range(8):
                 obs, info = env.reset(seed=seed, options={"offset": off, "yaw_error_deg": 0.0})
                 if info["success"]:

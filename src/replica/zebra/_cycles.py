@@ -143,11 +143,11 @@ def run_cycles(kind, n, model, data, substeps, ctrl, qvel, sens, site_xpos, idx,
             # at rest: the tool still, the normal force at its set point, and no tangential
             # load left for the damping across the tool axis to relieve (a preload the last
             # motion left in the contact: held still, it would stay in the reading)
-            fx_true = -sens[i_force] - offset[0]
-            fy_true = -sens[i_force + 1] - offset[1]
-            if (speed < rest_speed and np.sqrt(fx_true * fx_true + fy_true * fy_true) < rest_load
-                    and abs(fz_true - setpoint) < 0.02 * abs(setpoint)):
-                return AT_REST, k
+            if speed < rest_speed and abs(fz_true - setpoint) < 0.02 * abs(setpoint):
+                fx_true = -sens[i_force] - offset[0]
+                fy_true = -sens[i_force + 1] - offset[1]
+                if np.sqrt(fx_true * fx_true + fy_true * fy_true) < rest_load:
+                    return AT_REST, k
         # the commanded tool velocity and yaw rate of this cycle
         wz = 0.0
         if kind == FREE or kind == GUARDED:
