@@ -456,11 +456,11 @@ class Cell:
         ``rest_speed``, the normal force within 2% of its set point, and the tangential load
         below ``rest_load``, so that the damping across the tool axis has no preload left to
         relieve) the remaining cycles keep the physical state as it is: the true load stays
-        constant while the sensor's noise, converter and filter run on every cycle. The robot
-        is stopped while it senses (Sect. 5.3), so this saves the physics of a state that no longer changes. It also
-        leaves out the slow creep of MuJoCo's soft friction, under which a contact that should
-        stick slips slowly under a tangential load (the preload decays by about a third in
-        each second of sensing with the physics stepped).
+        constant while the sensor's noise, converter and filter run on every cycle. The
+        robot is stopped while it senses (Sect. 5.3), so this saves the physics of a state
+        that no longer changes. It also leaves out the slow creep of MuJoCo's soft friction,
+        under which a contact that should stick slips slowly under a tangential load (the
+        preload decays by about a third in each second of sensing with the physics stepped).
         """
         c = self.control
         self.phase = "sense"
