@@ -197,3 +197,28 @@ def test_sweep_refuses_what_it_cannot_vary():
         ch5.sweep("square", "t_min", [-1.0], mode="smoke", progress=False)
     with pytest.raises(ValueError, match="no rotations"):
         ch5.sweep("cylinder", "step_angle_deg", [2.0], mode="smoke", progress=False)
+
+
+def test_the_cache_key_ignores_docstrings_and_comments_but_not_code(tmp_path):
+    base = '"""Module."""\n\ndef f(x):\n    """Twice x."""\n    return 2 * x  # doubled\n'
+    variants = {
+        "same": base,
+        "docs": '"""Another text."""\n\ndef f(x):\n    """Rewrapped,\n    longer."""\n'
+                '    # a new comment\n    return 2 * x\n',
+        "code": base.replace("2 * x", "3 * x"),
+        "no_doc": base.replace('    """Twice x."""\n', ""),
+    }
+    keys = {}
+    for name, text in variants.items():
+        path = tmp_path / f"{name}.py"
+        path.write_text(text)
+        keys[name] = ch5._code_key(path)
+    assert keys["same"] == keys["docs"] == keys["no_doc"]
+    assert keys["code"] != keys["same"]
+    xml = tmp_path / "model.xml"
+    xml.write_text("<mujoco/>\n")
+    assert ch5._code_key(xml) == b"<mujoco/>\n"
+    (tmp_path / "broken.py").write_text("def f(:\n")
+    with pytest.raises(SyntaxError):
+        ch5._code_key(tmp_path / "broken.py")
+    assert len(ch5._source_hash()) == 10

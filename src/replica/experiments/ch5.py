@@ -46,6 +46,7 @@ Every function takes ``mode`` (smoke / quick / full) and a ``seed``.
 
 from __future__ import annotations
 
+import ast
 import contextlib
 import contextvars
 import functools
@@ -163,9 +164,29 @@ def scale(mode: str) -> Scale:
 
 
 # ---------------------------------------------------------------------------- cache
+def _code_key(path: Path) -> bytes:
+    """What a source file's results depend on: a Python file's syntax tree without its
+    docstrings (so comments, docstrings and layout do not change the key), any other file's
+    bytes."""
+    data = path.read_bytes()
+    if path.suffix != ".py":
+        return data
+    tree = ast.parse(data, filename=str(path))
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef)
+                and body and isinstance(body[0], ast.Expr)
+                and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree).encode()
+
+
 @functools.lru_cache(maxsize=1)
 def _source_hash() -> str:
-    """A key of the code the cached results depend on (the model's README is left out)."""
+    """A key of the code the cached results depend on: the learner, the SOM and the simulated
+    cell (their code without docstrings and comments, and the model file; the model's README
+    is left out)."""
     here = Path(__file__).resolve().parents[1]
     files = [here / "agent.py", here / "som.py", here / "_som_kernels.py", here / "qlearning.py",
              *sorted((here / "zebra").glob("*.py")),
@@ -174,7 +195,7 @@ def _source_hash() -> str:
     for f in files:
         if f.is_file():
             h.update(f.name.encode())
-            h.update(f.read_bytes())
+            h.update(_code_key(f))
     return h.hexdigest()[:10]
 
 
