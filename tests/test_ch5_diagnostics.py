@@ -311,3 +311,27 @@ def test_ablation_table_has_the_four_corners_for_the_triangle(tmp_path, monkeypa
     assert t.states.tolist() == [648, 648, 27, 27]   # 24 units x 9 regions x 3 yaw rows
     assert (t.trials == D.scale("smoke").markov_trials).all()
     assert t[["first (%)", "last (%)"]].apply(lambda c: c.between(0, 100)).all().all()
+
+
+def test_the_diagnostics_are_tasks_of_the_chapters_graph(monkeypatch):
+    from replica.experiments import ch5
+    keys = {k: d for k, d, _ in ch5.tasks("smoke", 0)}
+    diag = {k for k in keys if k[0] == "diag"}
+    assert diag == {k for k, _, _ in D.tasks("smoke")}
+    assert ("diag", "ablation", "square", "true octant") in diag
+    assert keys[("diag", "ablation", "triangle", "true yaw sign")] == (("som", "triangle"),)
+    assert len([k for k in diag if k[1] == "samples"]) == 3 * len(D.VARIANTS)
+    assert not any(k[0] == "seed" and k[2] == "diag" for k in keys)   # the first seed only
+    with pytest.raises(ValueError, match="unknown diagnostics task"):
+        D.run_task(("diag", "nothing"), "smoke")
+    # the cached diagnostics are keyed by their code: a change to it gives a new key
+    key = D._computation_key()
+    assert len(key) == 8 and key == D._computation_key()
+    D._computation_key.cache_clear()
+    monkeypatch.setattr(D, "_CACHED_CODE", D._CACHED_CODE + ("oracle_rates",))
+    assert D._computation_key() != key
+    monkeypatch.setattr(D, "_CACHED_CODE", D._CACHED_CODE + ("no_such_function",))
+    D._computation_key.cache_clear()
+    with pytest.raises(RuntimeError, match="no_such_function"):
+        D._computation_key()
+    D._computation_key.cache_clear()

@@ -606,6 +606,9 @@ def tasks(mode: str, seed: int = 0) -> list[tuple]:
         for c in range(_n_chunks(sc, name)):
             cnt = min(sc.chunk, n - c * sc.chunk)
             out.append((("eval", name, c), deps, cnt * timeout * 0.95))
+    # the diagnostics of "Why it learns" (the first seed only)
+    from . import ch5_diagnostics
+    out.extend(ch5_diagnostics.tasks(mode))
     # the other seeds: their own SOM data and maps, the three learning runs and the learnt
     # controllers' long evaluations (the random controllers and the transfer tests stay with
     # the first seed); key ("seed", s, *key) runs key with seed s
@@ -643,6 +646,9 @@ def _run_task(key, mode, seed):
         _eval_chunk_task(key[1], key[2], mode, seed)
     elif kind == "sweep":
         _sweep_task(*key[1:], mode, seed)
+    elif kind == "diag":
+        from . import ch5_diagnostics
+        ch5_diagnostics.run_task(key, mode, seed)
     else:
         raise ValueError(f"unknown task {key!r}")
     return key, time.time() - t0

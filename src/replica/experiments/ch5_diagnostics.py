@@ -31,6 +31,7 @@ and the cell can do:
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -52,7 +53,8 @@ __all__ = ["sensing_samples", "state_information", "entropy_bits", "conditional_
            "OracleState", "FactoredState", "ABLATIONS", "ablation_run", "ablation_table",
            "table_coverage", "offset_octant", "SAMPLE_COLUMNS", "Scale", "SCALES", "scale",
            "VARIANTS", "variant_samples", "variant_perception", "information_table",
-           "oracle_rates", "markov_run", "torque_maps", "success_by_start"]
+           "oracle_rates", "oracle_log", "markov_run", "torque_maps", "success_by_start",
+           "tasks", "run_task"]
 
 SAMPLE_COLUMNS = ("trial", "step", "Mx", "My", "Mz", "Fz", "loc_x", "loc_y", "loc_yaw",
                   "dx", "dy", "yaw_error", "n_contacts", "success")
@@ -499,7 +501,7 @@ def variant_samples(peg: str, variant: str, mode: str, seed: int = 0) -> pd.Data
     variant of :data:`VARIANTS`."""
     sc = scale(mode)
     from .ch5 import _tag
-    tag = _tag(variant, sorted(VARIANTS[variant].items()), sc.info_trials)
+    tag = _tag(variant, sorted(VARIANTS[variant].items()), sc.info_trials, _computation_key())
     path = _diag_dir(mode) / f"samples_{peg}_{tag}_s{seed}.csv"
     if path.is_file():
         return pd.read_csv(path)
@@ -561,19 +563,24 @@ def information_table(mode: str, seed: int = 0, pegs=("cylinder", "square", "tri
     return pd.concat(out, ignore_index=True)
 
 
-def oracle_rates(mode: str, seed: int = 0) -> pd.DataFrame:
-    """Success of the oracle policy (:func:`oracle_policy`) per peg, within 20 s and 30 s,
-    and its median time, from the chapter's cell."""
+def oracle_log(peg: str, mode: str, seed: int = 0) -> pd.DataFrame:
+    """The trial log of the oracle policy (:func:`oracle_policy`) on ``peg`` in the
+    chapter's cell (30 s timeout, :attr:`Scale.oracle_trials` trials). Cached."""
     from ..agent import run_trials
     from .ch5 import _key, cache_dir
     sc = scale(mode)
+    env = _variant_env(peg, "model", 30.0)
+    folder = cache_dir(mode) / f"oracle_{peg}_{sc.oracle_trials}_{_computation_key()}_s{seed}"
+    return run_trials(env, None, oracle_policy(), sc.oracle_trials,
+                      seed=_key(f"oracle_{peg}", seed), checkpoint_dir=folder, progress=False)
+
+
+def oracle_rates(mode: str, seed: int = 0) -> pd.DataFrame:
+    """Success of the oracle policy (:func:`oracle_policy`) per peg, within 20 s and 30 s,
+    and its median time, from the chapter's cell."""
     rows = []
     for peg in ("cylinder", "square", "triangle"):
-        env = _variant_env(peg, "model", 30.0)
-        folder = cache_dir(mode) / f"oracle_{peg}_{sc.oracle_trials}_s{seed}"
-        log = run_trials(env, None, oracle_policy(), sc.oracle_trials,
-                         seed=_key(f"oracle_{peg}", seed), checkpoint_dir=folder,
-                         progress=False)
+        log = oracle_log(peg, mode, seed)
         ok = log["success"].to_numpy()
         t = log["time"].to_numpy()
         rows.append({"peg": peg, "trials": len(log),
@@ -589,7 +596,8 @@ def markov_run(peg: str, mode: str, seed: int = 0, progress: bool = False):
     sc = scale(mode)
     timeout = 20.0 if peg == "cylinder" else 30.0
     env = _variant_env(peg, "model", timeout)
-    tag = ch5._tag(peg, sc.markov_trials, sorted(ch5.LEARNER.items()), ch5.TIMEOUT_TERMINAL)
+    tag = ch5._tag(peg, sc.markov_trials, sorted(ch5.LEARNER.items()), ch5.TIMEOUT_TERMINAL,
+                   _computation_key())
     return _control_learning(env, OracleState(env), peg, f"markov_{peg}",
                              f"markov_{peg}_{tag}", mode, seed, progress, f"markov {peg}")
 
@@ -619,7 +627,7 @@ def ablation_run(peg: str, name: str, mode: str, seed: int = 0, progress: bool =
     env = _variant_env(peg, "model", 30.0)
     state = FactoredState(env, ch5.state_perception(peg, peg, mode, seed), *ABLATIONS[name])
     tag = ch5._tag(peg, name, scale(mode).markov_trials, sorted(ch5.LEARNER.items()),
-                   ch5.TIMEOUT_TERMINAL, ch5._som_tag(ch5.scale(mode), peg))
+                   ch5.TIMEOUT_TERMINAL, ch5._som_tag(ch5.scale(mode), peg), _computation_key())
     return _control_learning(env, state, peg, f"ablation_{peg}_{name}",
                              f"ablation_{peg}_{name.replace(' ', '-')}_{tag}", mode, seed,
                              progress, f"{name} {peg}")
@@ -665,6 +673,78 @@ def torque_maps(peg: str, mode: str, seed: int = 0) -> pd.DataFrame:
         m.insert(0, "grasp", g)
         out.append(m)
     return pd.concat(out, ignore_index=True)
+
+
+#: what the cached diagnostics compute with (beyond the chapter's learner and cell, which the
+#: chapter's cache folder is keyed by): their code keys the cached files
+_CACHED_CODE = ("sensing_samples", "_peg_contact_positions", "oracle_policy", "OracleState",
+                "FactoredState", "ABLATIONS", "VARIANTS", "_variant_env", "_control_learning",
+                "oracle_log", "variant_samples", "markov_run", "ablation_run")
+
+
+@functools.lru_cache(maxsize=1)
+def _computation_key() -> str:
+    """A short hash of the code in :data:`_CACHED_CODE`, without docstrings and comments."""
+    import ast
+    import hashlib
+    import inspect
+    import sys
+    module = sys.modules[__name__]
+    tree = ast.parse(inspect.getsource(module))
+    wanted = {}
+    for node in tree.body:
+        names = ([node.name] if isinstance(node, ast.FunctionDef | ast.ClassDef)
+                 else [t.id for t in getattr(node, "targets", []) if isinstance(t, ast.Name)])
+        for name in names:
+            if name in _CACHED_CODE:
+                wanted[name] = node
+    missing = set(_CACHED_CODE) - set(wanted)
+    if missing:
+        raise RuntimeError(f"cached diagnostics code not found: {sorted(missing)}")
+    h = hashlib.sha256()
+    for name in _CACHED_CODE:
+        node = wanted[name]
+        for sub in ast.walk(node):
+            body = getattr(sub, "body", None)
+            if (isinstance(sub, ast.ClassDef | ast.FunctionDef) and body
+                    and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                    and isinstance(body[0].value.value, str)):
+                sub.body = body[1:] or [ast.Pass()]
+        h.update(ast.dump(node).encode())
+    return h.hexdigest()[:8]
+
+
+def tasks(mode: str) -> list[tuple]:
+    """The diagnostics' cached computations as tasks of the chapter's graph
+    (:func:`replica.experiments.ch5.tasks`): ``(key, dependencies, cost)``, keys starting
+    with ``"diag"``, the cost in simulated seconds (failed trials at their timeout)."""
+    sc = scale(mode)
+    out = []
+    for peg in ("cylinder", "square", "triangle"):
+        for v in VARIANTS:
+            out.append((("diag", "samples", peg, v), (), sc.info_trials * 20.0 * 0.9))
+        out.append((("diag", "oracle", peg), (), sc.oracle_trials * 15.0))
+    for peg in ("square", "triangle"):
+        out.append((("diag", "markov", peg), (), sc.markov_trials * 30.0 * 0.6))
+        for name in ABLATIONS:
+            out.append((("diag", "ablation", peg, name), (("som", peg),),
+                        sc.markov_trials * 30.0 * 0.9))
+    return out
+
+
+def run_task(key, mode: str, seed: int = 0) -> None:
+    """Compute (or find in the cache) the diagnostic of a key of :func:`tasks`."""
+    what, *args = key[1:]
+    if what == "samples":
+        variant_samples(*args, mode, seed)
+    elif what == "oracle":
+        oracle_log(*args, mode, seed)
+    elif what == "markov":
+        markov_run(*args, mode, seed)
+    elif what == "ablation":
+        ablation_run(*args, mode, seed)
+    else:
+        raise ValueError(f"unknown diagnostics task {key!r}")
 
 
 def success_by_start(log: pd.DataFrame, column: str, edges, block: int) -> pd.DataFrame:
