@@ -501,6 +501,28 @@ ch5_cell.in_reader_units(memory_summary,
                           "Ft_static": ("median Ft at rest (N)", 1.0)}).round(2)
 
 # %% [markdown]
+# How repeatable a reading is. The peg is brought straight down at random poses (offset within
+# the 3 mm uncertainty, yaw error within 8.5 degrees) and sensed once with each of three
+# sensor-noise streams: the pose is the same, only the noise differs. The noise reaches the
+# motion through the normal-force loop (it acts on the unfiltered sample), and the flat face
+# settles on the rim with another share of the load on each contact point. The table gives
+# the median spread of (Mx, My) over the streams at one pose beside the median size of the
+# pose's mean reading, and a classifier's accuracy (cross-validated over poses) for the
+# octant towards the hole and the yaw sign, from single readings and from the pose means
+# (what the torques would tell if a reading were repeatable).
+
+# %%
+spread = {peg: diag.spread_summary(diag.reading_spread(peg, diag.scale(mode).spread_poses, 3,
+                                                       seed=seed))
+          for peg in ch5.PEGS}
+spread = pd.DataFrame(spread).T
+spread[["within_pose", "pose_mean"]] *= 1e3
+spread = spread.rename(columns={"within_pose": "spread at one pose (N mm)",
+                                "pose_mean": "pose mean |(Mx, My)| (N mm)"})
+replica.figures.save(spread, "ch5.3-reading-spread")
+spread.round(2)
+
+# %% [markdown]
 # Controls (not thesis experiments): a policy that knows the true offset and yaw error shows
 # what the actions and the physics allow; the unchanged learner on a 27-state Markov state
 # (the octant towards the hole or "near", times the sign of the yaw error) shows what it

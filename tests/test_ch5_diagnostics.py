@@ -335,3 +335,34 @@ def test_the_diagnostics_are_tasks_of_the_chapters_graph(monkeypatch):
     with pytest.raises(RuntimeError, match="no_such_function"):
         D._computation_key()
     D._computation_key.cache_clear()
+
+
+def test_spread_summary_on_hand_made_readings():
+    # two poses, two streams each: readings +-1 mN m about (3, 4) and (0, -5) mN m
+    r = pd.DataFrame({"pose": [0, 0, 1, 1], "stream": [0, 1, 0, 1],
+                      "dx": [1e-3, 1e-3, -1e-3, -1e-3], "dy": [0.0] * 4,
+                      "yaw": [1.0, 1.0, -1.0, -1.0],
+                      "octant": [4, 4, 0, 0], "yaw_sign": [1, 1, -1, -1],
+                      "Mx": [2e-3, 4e-3, 0.0, 0.0], "My": [4e-3, 4e-3, -4e-3, -6e-3],
+                      "Mz": [0.0] * 4, "Fz": [-1.47] * 4})
+    s = D.spread_summary(r)
+    assert s["poses"] == 2 and s["streams"] == 2
+    assert s["within_pose"] == pytest.approx(1e-3)
+    assert s["pose_mean"] == pytest.approx(5e-3)          # median of 5 and 5 mN m
+    assert s["octant_chance"] == 0.5 and s["yaw_sign_chance"] == 0.5
+
+
+def test_reading_spread_repeats_a_stream_and_varies_across_streams():
+    a = D.reading_spread("square", n_poses=2, n_streams=2, max_offset_mm=2.5, seed=3)
+    b = D.reading_spread("square", n_poses=2, n_streams=2, max_offset_mm=2.5, seed=3)
+    pd.testing.assert_frame_equal(a, b)                    # same seed, same readings
+    assert list(a.columns) == ["pose", "stream", "dx", "dy", "yaw", "octant", "yaw_sign",
+                               "Mx", "My", "Mz", "Fz"]
+    assert (a.Fz < D.CONTACT_FZ).all() and a.yaw.abs().max() <= 8.5
+    assert np.hypot(a.dx, a.dy).max() <= 2.5e-3
+    # the pose is the same for both streams of a pose, the readings are not
+    for _, g in a.groupby("pose"):
+        assert g.dx.nunique() == 1 and g.yaw.nunique() == 1
+        assert g.Mx.nunique() == 2
+    with pytest.raises(ValueError, match="n_streams must be a positive integer"):
+        D.reading_spread("square", n_poses=1, n_streams=0)

@@ -19,6 +19,9 @@ and the cell can do:
   with the number of contacts MuJoCo reports (the contact model's part in the signal);
 - :func:`sensing_memory`: how much a reading after a step differs from the reading at the
   same pose with no motion before it (what the torques remember of the last action);
+- :func:`reading_spread` and :func:`spread_summary`: how much readings at one pose differ
+  from one sensor-noise stream to the next (how repeatable the torques are), and what the
+  octant and the yaw sign are worth from single readings and from their averages;
 - :func:`oracle_policy` and :class:`OracleState`: a policy that knows the true offset and yaw
   (what the actions and the physics allow), and a 27-state Markov state for the unchanged
   :class:`~replica.agent.QLearner` (what the learner does with a state that tells the
@@ -49,6 +52,7 @@ from ..agent import (
 
 __all__ = ["sensing_samples", "state_information", "entropy_bits", "conditional_entropy_bits",
            "angle_segment_occupancy", "unit_directions", "torque_map", "sensing_memory",
+           "reading_spread", "spread_summary",
            "oracle_policy",
            "OracleState", "FactoredState", "ABLATIONS", "ablation_run", "ablation_table",
            "table_coverage", "offset_octant", "SAMPLE_COLUMNS", "Scale", "SCALES", "scale",
@@ -318,6 +322,81 @@ def sensing_memory(peg: str, offsets_mm=(2.0, 3.0), directions_deg=(0.0, 90.0, 1
     return pd.DataFrame(rows)
 
 
+def reading_spread(peg: str, n_poses: int = 60, n_streams: int = 4, *,
+                   max_offset_mm: float = 3.0, max_yaw_deg: float = 8.5,
+                   scene_kw: dict | None = None, control=None, seed: int = 0) -> pd.DataFrame:
+    """How repeatable a reading is: the peg is brought straight down at ``n_poses`` random
+    poses (offset uniform on a disc of ``max_offset_mm``, yaw error uniform on
+    +-``max_yaw_deg``; none for the cylinder) and sensed once with each of ``n_streams``
+    sensor-noise streams. The pose is the same each time; what changes is the noise, which
+    reaches the motion through the force loop, and with it the way the flat face settles on
+    the rim. Columns: ``pose``, ``stream``, ``dx``, ``dy`` (m, base frame), ``yaw``
+    (degrees), ``octant`` (towards the hole, :func:`replica.agent.offset_octant`),
+    ``yaw_sign``, ``Mx``, ``My``, ``Mz`` (N m) and ``Fz`` (N); poses where the peg fell in
+    are left out."""
+    from ..zebra import PegInHoleEnv, Scene
+    from .ch5 import _key
+    for name, v in (("n_poses", n_poses), ("n_streams", n_streams)):
+        if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+            raise ValueError(f"{name} must be a positive integer, got {v!r}")
+    env = PegInHoleEnv(Scene(peg=peg, **(scene_kw or {})), control, timeout=5.0, seed=seed)
+    rng = np.random.default_rng(_key(f"spread_{peg}", seed))
+    max_yaw = 0.0 if peg == "cylinder" else max_yaw_deg
+    frame_yaw = env.scene.hole_yaw_deg if env.action_frame == "hole" else 0.0
+    rows = []
+    for k in range(n_poses):
+        r = max_offset_mm * 1e-3 * math.sqrt(rng.random())
+        a = 2 * math.pi * rng.random()
+        yaw = float(rng.uniform(-max_yaw, max_yaw)) if max_yaw else 0.0
+        streams = rng.integers(2**31, size=n_streams)
+        pose = []
+        for j, st in enumerate(streams):
+            obs, info = env.reset(seed=int(st), options={"offset": (r * math.cos(a),
+                                                                     r * math.sin(a)),
+                                                          "yaw_error_deg": yaw})
+            if info["success"]:
+                pose = []
+                break
+            t = obs["torque"]
+            pose.append({"pose": k, "stream": j, "dx": r * math.cos(a), "dy": r * math.sin(a),
+                         "yaw": yaw, "Mx": t[0], "My": t[1], "Mz": t[2],
+                         "Fz": obs["force"][2]})
+        rows.extend(pose)
+    df = pd.DataFrame(rows, columns=["pose", "stream", "dx", "dy", "yaw", "Mx", "My", "Mz",
+                                     "Fz"])
+    df.insert(5, "octant", offset_octant(df["dx"], df["dy"], frame_yaw).astype(int))
+    df.insert(6, "yaw_sign", np.sign(df["yaw"]).astype(int))
+    return df
+
+
+def spread_summary(readings: pd.DataFrame) -> dict:
+    """What :func:`reading_spread`'s readings say: the median over poses of the spread of
+    (Mx, My) over the noise streams (RMS distance from the pose's mean) and of the pose
+    mean's size (N m), and a classifier's accuracy (cross-validated over poses) for the
+    octant and the yaw sign from single readings and from the pose means (the noise streams
+    averaged out: what the physics would tell if the reading were repeatable), with the
+    chance level (the commonest class)."""
+    cols = ["Mx", "My", "Mz"]
+    mean = readings.groupby("pose")[cols].transform("mean")
+    d = np.hypot(readings["Mx"] - mean["Mx"], readings["My"] - mean["My"])
+    by_pose = readings.groupby("pose")
+    out = {"poses": int(by_pose.ngroups), "streams": int(by_pose.size().max()),
+           "within_pose": float(np.median(np.sqrt((d ** 2).groupby(readings["pose"]).mean()))),
+           "pose_mean": float(np.median(np.hypot(by_pose["Mx"].mean(), by_pose["My"].mean())))}
+    means = by_pose[cols + ["octant", "yaw_sign"]].first()
+    means[cols] = by_pose[cols].mean()
+    targets = ["octant"] + (["yaw_sign"] if (readings["yaw"] != 0).any() else [])
+    for t in targets:
+        out[f"{t}_chance"] = float(readings[t].value_counts(normalize=True).max())
+        out[f"{t}_single"] = _classifier_accuracy(readings[cols].to_numpy(),
+                                                  readings[t].to_numpy(),
+                                                  readings["pose"].to_numpy())
+        out[f"{t}_pose_mean"] = _classifier_accuracy(means[cols].to_numpy(),
+                                                     means[t].to_numpy(),
+                                                     means.index.to_numpy())
+    return out
+
+
 def oracle_policy() -> FixedPolicy:
     """A policy that knows the true offset and yaw error (:func:`replica.agent.towards_hole`):
     it rotates while the yaw error exceeds half a rotation step, then steps towards the hole.
@@ -449,12 +528,14 @@ class Scale:
     map_radii_mm: tuple
     map_yaws_deg: tuple
     som_phases: tuple
+    spread_poses: int = 300             # poses of :func:`reading_spread`, 3 streams each
 
 
 SCALES = {
-    "smoke": Scale(2, 1, 2, (0.0, 0.4), (-2.0, 0.0, 2.0), ((500, 0.1, 4.0), (2000, 0.05, 2.0))),
+    "smoke": Scale(2, 1, 2, (0.0, 0.4), (-2.0, 0.0, 2.0), ((500, 0.1, 4.0), (2000, 0.05, 2.0)),
+                   spread_poses=3),
     "quick": Scale(6, 3, 20, (0.0, 0.4), (-3.0, 0.0, 3.0),
-                   ((5000, 0.1, 4.0), (50_000, 0.05, 2.0))),
+                   ((5000, 0.1, 4.0), (50_000, 0.05, 2.0)), spread_poses=20),
     "full": Scale(150, 100, 1500, (0.0, 0.2, 0.4, 0.6, 0.8), (-4.0, -2.0, -1.0, 0.0, 1.0, 2.0, 4.0),
                   ((150_000, 0.1, 4.0), (1_500_000, 0.05, 2.0))),
 }
