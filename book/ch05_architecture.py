@@ -509,11 +509,15 @@ ch5_cell.in_reader_units(memory_summary,
 # the median spread of (Mx, My) over the streams at one pose beside the median size of the
 # pose's mean reading, and a classifier's accuracy (cross-validated over poses) for the
 # octant towards the hole and the yaw sign, from single readings and from the pose means
-# (what the torques would tell if a reading were repeatable).
+# (what the torques would tell if a reading were repeatable). The last columns are a reference
+# that no contact model can beat by much: the torques of the set normal force acting at the
+# centroid of the peg's flat face outside the hole (a uniform pressure over the support, read
+# through the sensor's resolution). They hold what the pose's geometry tells through (Mx, My);
+# a uniform pressure has no Mz, so the yaw sign there is what the support's shape tells.
 
 # %%
 spread = {peg: diag.spread_summary(diag.reading_spread(peg, diag.scale(mode).spread_poses, 3,
-                                                       seed=seed))
+                                                       seed=seed), peg)
           for peg in ch5.PEGS}
 spread = pd.DataFrame(spread).T
 spread[["within_pose", "pose_mean"]] *= 1e3

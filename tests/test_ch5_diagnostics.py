@@ -366,3 +366,28 @@ def test_reading_spread_repeats_a_stream_and_varies_across_streams():
         assert g.Mx.nunique() == 2
     with pytest.raises(ValueError, match="n_streams must be a positive integer"):
         D.reading_spread("square", n_poses=1, n_streams=0)
+
+
+def test_support_centroid_of_known_supports():
+    from replica.zebra import Scene
+    spec, e = Scene(peg="square").spec, Scene(peg="square").edge_break
+    face, hole = spec.peg_size / 2 - e, spec.hole_size / 2
+    # 2 mm along x: a strip from the hole's edge to the face's, along the whole side
+    cx, cy, share = D.support_centroid("square", 2e-3, 0.0, 0.0, resolution=2e-5)
+    width = face + 2e-3 - hole
+    assert cx == pytest.approx(hole + width / 2 - 2e-3, abs=2e-5)
+    assert cy == pytest.approx(0, abs=1e-6)
+    assert share == pytest.approx(width / (2 * face), rel=0.02)
+    # centred and turned: the four corners bear it evenly; centred and straight: no support
+    cx, cy, share = D.support_centroid("square", 0.0, 0.0, 6.0)
+    assert abs(cx) < 1e-5 and abs(cy) < 1e-5 and 0 < share < 0.05
+    assert D.support_centroid("square", 0.0, 0.0, 0.0)[2] == 0.0
+    # the cylinder's crescent lies on the side of the offset
+    cx, cy, _ = D.support_centroid("cylinder", 0.0, 2e-3)
+    assert abs(cx) < 1e-5 and cy > 0.009
+    # the torques of a uniform pressure: Mx from the y of the centroid, My from its x
+    poses = pd.DataFrame({"dx": [2e-3, 0.0], "dy": [0.0, 0.0], "yaw": [0.0, 0.0]})
+    u = D.uniform_pressure_torques("square", poses, fz=-1.0, lsb=1e-9)
+    assert u.uMx.iloc[0] == pytest.approx(0.0, abs=1e-8)
+    assert u.uMy.iloc[0] == pytest.approx(hole + width / 2 - 2e-3, abs=1e-4)
+    assert u.iloc[1].isna().all()

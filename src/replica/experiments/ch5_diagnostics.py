@@ -52,7 +52,8 @@ from ..agent import (
 
 __all__ = ["sensing_samples", "state_information", "entropy_bits", "conditional_entropy_bits",
            "angle_segment_occupancy", "unit_directions", "torque_map", "sensing_memory",
-           "reading_spread", "spread_summary",
+           "reading_spread", "spread_summary", "support_centroid",
+           "uniform_pressure_torques",
            "oracle_policy",
            "OracleState", "FactoredState", "ABLATIONS", "ablation_run", "ablation_table",
            "table_coverage", "offset_octant", "SAMPLE_COLUMNS", "Scale", "SCALES", "scale",
@@ -369,13 +370,59 @@ def reading_spread(peg: str, n_poses: int = 60, n_streams: int = 4, *,
     return df
 
 
-def spread_summary(readings: pd.DataFrame) -> dict:
+def support_centroid(peg: str, dx: float, dy: float, yaw_deg: float = 0.0, *,
+                     resolution: float = 1e-4) -> tuple[float, float, float]:
+    """Where a uniform pressure over the peg's support would act: the centroid (m, hole
+    frame, from the peg's axis) of the part of the peg's flat bottom face (its outline moved
+    in by the edge break) that lies outside the hole, with the peg's axis at ``(dx, dy)``
+    (m) from the hole's and turned by ``yaw_deg``, and that part's share of the face.
+    (nan, nan, 0) when the whole face lies over the hole. The face is sampled on a grid of
+    ``resolution`` (m). A reference for the contact model: a rigid flat face pressed on a
+    flat rim by an evenly compliant layer bears the load in proportion to area."""
+    from ..zebra import Scene
+    from ..zebra.scene import _polygon_edges
+    spec = Scene(peg=peg).spec
+    e = Scene(peg=peg).edge_break
+    half = spec.peg_size / 2
+    g = np.arange(-half + resolution / 2, half, resolution)
+    X, Y = np.meshgrid(g, g)
+    P = np.column_stack([X.ravel(), Y.ravel()])
+    n_p, d_p = _polygon_edges(peg, spec.peg_size)
+    P = P[np.all(P @ n_p.T <= d_p - e, axis=1)]             # the flat face, peg frame
+    t = math.radians(yaw_deg)
+    rot = np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]])
+    Q = P @ rot.T + [dx, dy]                                # hole frame
+    n_h, d_h = _polygon_edges(peg, spec.hole_size)
+    out = ~np.all(Q @ n_h.T < d_h, axis=1)
+    if not out.any():
+        return (float("nan"), float("nan"), 0.0)
+    c = Q[out].mean(axis=0) - [dx, dy]
+    return (float(c[0]), float(c[1]), float(out.mean()))
+
+
+def uniform_pressure_torques(peg: str, poses: pd.DataFrame, fz: float = -0.15 * 9.80665,
+                             lsb: float | None = None) -> pd.DataFrame:
+    """The torques (Mx, My; N m, hole frame) that the set normal force ``fz`` (N) acting at
+    :func:`support_centroid` would give at each row's pose (``dx``, ``dy``, ``yaw``), read
+    through the sensor's torque resolution (``lsb``; default the model sensor's). Columns
+    ``uMx``, ``uMy``; nan where the face lies wholly over the hole."""
+    from ..zebra.sensor import ForceSensor
+    lsb = ForceSensor().torque_lsb if lsb is None else lsb
+    c = np.array([support_centroid(peg, r.dx, r.dy, r.yaw)[:2]
+                  for r in poses[["dx", "dy", "yaw"]].itertuples(index=False)])
+    return pd.DataFrame({"uMx": np.rint(c[:, 1] * fz / lsb) * lsb,
+                         "uMy": np.rint(-c[:, 0] * fz / lsb) * lsb}, index=poses.index)
+
+
+def spread_summary(readings: pd.DataFrame, peg: str | None = None) -> dict:
     """What :func:`reading_spread`'s readings say: the median over poses of the spread of
     (Mx, My) over the noise streams (RMS distance from the pose's mean) and of the pose
     mean's size (N m), and a classifier's accuracy (cross-validated over poses) for the
     octant and the yaw sign from single readings and from the pose means (the noise streams
     averaged out: what the physics would tell if the reading were repeatable), with the
-    chance level (the commonest class)."""
+    chance level (the commonest class). With ``peg``, also from the torques of a uniform
+    pressure over the support at each pose (:func:`uniform_pressure_torques`,
+    ``*_uniform``): what the geometry of the pose tells through (Mx, My)."""
     cols = ["Mx", "My", "Mz"]
     mean = readings.groupby("pose")[cols].transform("mean")
     d = np.hypot(readings["Mx"] - mean["Mx"], readings["My"] - mean["My"])
@@ -394,6 +441,13 @@ def spread_summary(readings: pd.DataFrame) -> dict:
         out[f"{t}_pose_mean"] = _classifier_accuracy(means[cols].to_numpy(),
                                                      means[t].to_numpy(),
                                                      means.index.to_numpy())
+    if peg is not None:
+        first = by_pose[["dx", "dy", "yaw", "octant", "yaw_sign"]].first()
+        u = uniform_pressure_torques(peg, first)
+        ok = u["uMx"].notna().to_numpy()
+        for t in targets:
+            out[f"{t}_uniform"] = _classifier_accuracy(u.to_numpy()[ok], first[t].to_numpy()[ok],
+                                                       first.index.to_numpy()[ok])
     return out
 
 
