@@ -104,8 +104,9 @@ class Scale:
     """Trial counts and timeouts of one mode.
 
     The full mode keeps the thesis's learning runs (cylinder 4,000 trials, square and triangle
-    8,000) and SOM recipe, and cuts what does not fit two hours on two cores (about 800,000
-    simulated seconds at 60-75 times real time per core, see :func:`projection`): the triangle
+    8,000) and SOM recipe, and cuts what the thesis ran beyond them (the first seed is about
+    800,000 simulated seconds without the diagnostics, see :func:`projection`; the cell runs
+    at 20-50 times real time per core): the triangle
     with the square's SOM learns for 4,000 trials (its claim compares it with the triangle's
     own run at the same count), the long-timeout evaluations run 100 trials per controller up
     to 210 s (thesis 1,000) and 300 for the cylinder up to 60 s, and the transfer tests 300.
