@@ -504,8 +504,9 @@ ch5_cell.in_reader_units(memory_summary,
 # How repeatable a reading is. The peg is brought straight down at random poses (offset within
 # the 3 mm uncertainty, yaw error within 8.5 degrees) and sensed once with each of three
 # sensor-noise streams: the pose is the same, only the noise differs. The noise reaches the
-# motion through the normal-force loop (it acts on the unfiltered sample), and the flat face
-# settles on the rim with another share of the load on each contact point. The table gives
+# motion through the normal-force loop (it acts on the unfiltered sample), and the peg comes to
+# rest with another small tangential load held by friction at its tip, which the torques see
+# through the lever to the sensor (see the model's README). The table gives
 # the median spread of (Mx, My) over the streams at one pose beside the median size of the
 # pose's mean reading, and a classifier's accuracy (cross-validated over poses) for the
 # octant towards the hole and the yaw sign, from single readings and from the pose means
