@@ -168,7 +168,8 @@ def scale(mode: str) -> Scale:
 def _code_key(path: Path) -> bytes:
     """What a source file's results depend on: a Python file's syntax tree without its
     docstrings (so comments, docstrings and layout do not change the key), any other file's
-    bytes."""
+    bytes. The tree's dump can differ between Python versions, so a cache made under one
+    Python is recomputed under another."""
     data = path.read_bytes()
     if path.suffix != ".py":
         return data
