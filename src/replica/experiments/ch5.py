@@ -173,7 +173,11 @@ def _code_key(path: Path) -> bytes:
     data = path.read_bytes()
     if path.suffix != ".py":
         return data
-    tree = ast.parse(data, filename=str(path))
+    return ast.dump(_without_docstrings(ast.parse(data, filename=str(path)))).encode()
+
+
+def _without_docstrings(tree: ast.AST) -> ast.AST:
+    """``tree`` with the docstrings of its module, classes and functions removed (in place)."""
     for node in ast.walk(tree):
         body = getattr(node, "body", None)
         if (isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef)
@@ -181,7 +185,7 @@ def _code_key(path: Path) -> bytes:
                 and isinstance(body[0].value, ast.Constant)
                 and isinstance(body[0].value.value, str)):
             node.body = body[1:] or [ast.Pass()]
-    return ast.dump(tree).encode()
+    return tree
 
 
 @functools.lru_cache(maxsize=1)

@@ -836,16 +836,10 @@ def _computation_key() -> str:
     missing = set(_CACHED_CODE) - set(wanted)
     if missing:
         raise RuntimeError(f"cached diagnostics code not found: {sorted(missing)}")
+    from .ch5 import _without_docstrings
     h = hashlib.sha256()
     for name in _CACHED_CODE:
-        node = wanted[name]
-        for sub in ast.walk(node):
-            body = getattr(sub, "body", None)
-            if (isinstance(sub, ast.ClassDef | ast.FunctionDef) and body
-                    and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
-                    and isinstance(body[0].value.value, str)):
-                sub.body = body[1:] or [ast.Pass()]
-        h.update(ast.dump(node).encode())
+        h.update(ast.dump(_without_docstrings(wanted[name])).encode())
     return h.hexdigest()[:8]
 
 
