@@ -243,6 +243,11 @@ def angle_segment_occupancy(samples: pd.DataFrame,
                      index=pd.Index(range(n), name="angle segment"), name="share")
 
 
+def _frame_yaw(env) -> float:
+    """The yaw (degrees) of the frame ``env``'s motion directions are given in."""
+    return env.scene.hole_yaw_deg if env.action_frame == "hole" else 0.0
+
+
 def _pose_offset(env, r_mm: float, direction_deg: float) -> tuple[float, float]:
     """The base-frame offset (m) of a pose ``r_mm`` from the hole along ``direction_deg``
     (degrees in the hole frame)."""
@@ -293,7 +298,7 @@ def sensing_memory(peg: str, offsets_mm=(2.0, 3.0), directions_deg=(0.0, 90.0, 1
     ``Ft_static`` (N). Steps that found the hole are left out."""
     from ..zebra import DIRECTIONS_DEG, PegInHoleEnv, Scene
     env = PegInHoleEnv(Scene(peg=peg, **(scene_kw or {})), control, timeout=5.0, seed=seed)
-    frame_yaw = env.scene.hole_yaw_deg if env.action_frame == "hole" else 0.0
+    frame_yaw = _frame_yaw(env)
     rows = []
     for r in offsets_mm:
         for d in directions_deg:
@@ -330,9 +335,10 @@ def reading_spread(peg: str, n_poses: int = 60, n_streams: int = 4, *,
     poses (offset uniform on a disc of ``max_offset_mm``, yaw error uniform on
     +-``max_yaw_deg``; none for the cylinder) and sensed once with each of ``n_streams``
     sensor-noise streams. The pose is the same each time; what changes is the noise, which
-    reaches the motion through the force loop, and with it the way the flat face settles on
-    the rim. Columns: ``pose``, ``stream``, ``dx``, ``dy`` (m, base frame), ``yaw``
-    (degrees), ``octant`` (towards the hole, :func:`replica.agent.offset_octant`),
+    reaches the motion through the force loop, and with it the tangential load that friction
+    holds at the tip when the peg comes to rest. Columns: ``pose``, ``stream``, ``dx``,
+    ``dy`` (m, base frame), ``yaw`` (degrees), ``octant`` (towards the hole,
+    :func:`replica.agent.offset_octant`),
     ``yaw_sign``, ``Mx``, ``My``, ``Mz`` (N m) and ``Fz`` (N); poses where the peg fell in
     are left out."""
     from ..zebra import PegInHoleEnv, Scene
@@ -343,31 +349,46 @@ def reading_spread(peg: str, n_poses: int = 60, n_streams: int = 4, *,
     env = PegInHoleEnv(Scene(peg=peg, **(scene_kw or {})), control, timeout=5.0, seed=seed)
     rng = np.random.default_rng(_key(f"spread_{peg}", seed))
     max_yaw = 0.0 if peg == "cylinder" else max_yaw_deg
-    frame_yaw = env.scene.hole_yaw_deg if env.action_frame == "hole" else 0.0
     rows = []
     for k in range(n_poses):
         r = max_offset_mm * 1e-3 * math.sqrt(rng.random())
         a = 2 * math.pi * rng.random()
+        dx, dy = r * math.cos(a), r * math.sin(a)
         yaw = float(rng.uniform(-max_yaw, max_yaw)) if max_yaw else 0.0
         streams = rng.integers(2**31, size=n_streams)
         pose = []
         for j, st in enumerate(streams):
-            obs, info = env.reset(seed=int(st), options={"offset": (r * math.cos(a),
-                                                                     r * math.sin(a)),
+            obs, info = env.reset(seed=int(st), options={"offset": (dx, dy),
                                                           "yaw_error_deg": yaw})
             if info["success"]:
                 pose = []
                 break
             t = obs["torque"]
-            pose.append({"pose": k, "stream": j, "dx": r * math.cos(a), "dy": r * math.sin(a),
-                         "yaw": yaw, "Mx": t[0], "My": t[1], "Mz": t[2],
-                         "Fz": obs["force"][2]})
+            pose.append({"pose": k, "stream": j, "dx": dx, "dy": dy, "yaw": yaw,
+                         "Mx": t[0], "My": t[1], "Mz": t[2], "Fz": obs["force"][2]})
         rows.extend(pose)
     df = pd.DataFrame(rows, columns=["pose", "stream", "dx", "dy", "yaw", "Mx", "My", "Mz",
                                      "Fz"])
-    df.insert(5, "octant", offset_octant(df["dx"], df["dy"], frame_yaw).astype(int))
+    df.insert(5, "octant", offset_octant(df["dx"], df["dy"], _frame_yaw(env)).astype(int))
     df.insert(6, "yaw_sign", np.sign(df["yaw"]).astype(int))
     return df
+
+
+@functools.lru_cache(maxsize=8)
+def _flat_face(peg: str, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The grid points (m, peg frame) of ``peg``'s flat bottom face (its outline moved in by
+    the edge break), and the outward normals and offsets of its hole's outline."""
+    from ..zebra import Scene
+    from ..zebra.scene import _polygon_edges
+    scene = Scene(peg=peg)
+    spec, e = scene.spec, scene.edge_break
+    half = spec.peg_size / 2
+    g = np.arange(-half + resolution / 2, half, resolution)
+    X, Y = np.meshgrid(g, g)
+    P = np.column_stack([X.ravel(), Y.ravel()])
+    n_p, d_p = _polygon_edges(peg, spec.peg_size)
+    n_h, d_h = _polygon_edges(peg, spec.hole_size)
+    return P[np.all(P @ n_p.T <= d_p - e, axis=1)], n_h, d_h
 
 
 def support_centroid(peg: str, dx: float, dy: float, yaw_deg: float = 0.0, *,
@@ -379,20 +400,10 @@ def support_centroid(peg: str, dx: float, dy: float, yaw_deg: float = 0.0, *,
     (nan, nan, 0) when the whole face lies over the hole. The face is sampled on a grid of
     ``resolution`` (m). A reference for the contact model: a rigid flat face pressed on a
     flat rim by an evenly compliant layer bears the load in proportion to area."""
-    from ..zebra import Scene
-    from ..zebra.scene import _polygon_edges
-    spec = Scene(peg=peg).spec
-    e = Scene(peg=peg).edge_break
-    half = spec.peg_size / 2
-    g = np.arange(-half + resolution / 2, half, resolution)
-    X, Y = np.meshgrid(g, g)
-    P = np.column_stack([X.ravel(), Y.ravel()])
-    n_p, d_p = _polygon_edges(peg, spec.peg_size)
-    P = P[np.all(P @ n_p.T <= d_p - e, axis=1)]             # the flat face, peg frame
+    P, n_h, d_h = _flat_face(peg, resolution)
     t = math.radians(yaw_deg)
     rot = np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]])
     Q = P @ rot.T + [dx, dy]                                # hole frame
-    n_h, d_h = _polygon_edges(peg, spec.hole_size)
     out = ~np.all(Q @ n_h.T < d_h, axis=1)
     if not out.any():
         return (float("nan"), float("nan"), 0.0)
@@ -424,14 +435,15 @@ def spread_summary(readings: pd.DataFrame, peg: str | None = None) -> dict:
     pressure over the support at each pose (:func:`uniform_pressure_torques`,
     ``*_uniform``): what the geometry of the pose tells through (Mx, My)."""
     cols = ["Mx", "My", "Mz"]
-    mean = readings.groupby("pose")[cols].transform("mean")
-    d = np.hypot(readings["Mx"] - mean["Mx"], readings["My"] - mean["My"])
     by_pose = readings.groupby("pose")
-    out = {"poses": int(by_pose.ngroups), "streams": int(by_pose.size().max()),
-           "within_pose": float(np.median(np.sqrt((d ** 2).groupby(readings["pose"]).mean()))),
-           "pose_mean": float(np.median(np.hypot(by_pose["Mx"].mean(), by_pose["My"].mean())))}
-    means = by_pose[cols + ["octant", "yaw_sign"]].first()
+    means = by_pose[["dx", "dy", "yaw", "octant", "yaw_sign"]].first()
     means[cols] = by_pose[cols].mean()
+    at = means.loc[readings["pose"], ["Mx", "My"]].to_numpy()
+    d2 = ((readings[["Mx", "My"]].to_numpy() - at) ** 2).sum(axis=1)
+    out = {"poses": int(by_pose.ngroups), "streams": int(by_pose.size().max()),
+           "within_pose": float(np.median(np.sqrt(pd.Series(d2).groupby(
+               readings["pose"].to_numpy()).mean()))),
+           "pose_mean": float(np.median(np.hypot(means["Mx"], means["My"])))}
     targets = ["octant"] + (["yaw_sign"] if (readings["yaw"] != 0).any() else [])
     for t in targets:
         out[f"{t}_chance"] = float(readings[t].value_counts(normalize=True).max())
@@ -442,12 +454,11 @@ def spread_summary(readings: pd.DataFrame, peg: str | None = None) -> dict:
                                                      means[t].to_numpy(),
                                                      means.index.to_numpy())
     if peg is not None:
-        first = by_pose[["dx", "dy", "yaw", "octant", "yaw_sign"]].first()
-        u = uniform_pressure_torques(peg, first)
+        u = uniform_pressure_torques(peg, means)
         ok = u["uMx"].notna().to_numpy()
         for t in targets:
-            out[f"{t}_uniform"] = _classifier_accuracy(u.to_numpy()[ok], first[t].to_numpy()[ok],
-                                                       first.index.to_numpy()[ok])
+            out[f"{t}_uniform"] = _classifier_accuracy(u.to_numpy()[ok], means[t].to_numpy()[ok],
+                                                       means.index.to_numpy()[ok])
     return out
 
 
