@@ -24,7 +24,12 @@ ARTIFACTS = {"ch03": ["fig3.2.png", "fig3.3.png", "tab3.1.csv", "tab3.1.png", "s
              + ["ch4.4-detection.csv", "ch4.4-unknown.csv", "ch4.4-seeds.csv",
                 "ch4.5-sensitivity.csv"],
              "ch05": ["eq5.1.csv", "fig5.5.png", "fig5.6.png", "fig5.7.png", "figA.1.png",
-                      "ch5.2-correlations.csv", "ch5.3-capture.csv", "ch5.3-capture.png"]}
+                      "ch5.2-correlations.csv", "ch5.3-capture.csv", "ch5.3-capture.png"],
+             "ch06": ["ch6.1-automata.csv", "ch6.2-learning.csv", "ch6.2-learning.png",
+                      "ch6.3-summary.csv"]}
+
+#: chapters with thesis claims (the others record controls beyond the thesis only)
+THESIS_CLAIMS = ("ch03", "ch04", "ch05")
 
 #: Pictures of the simulated cell, written where offscreen rendering works.
 RENDERS = {"ch05": ["fig5.12.png", "fig5.13.png", "fig5.18.png", "fig5.21.png", "fig5.27.png"]}
@@ -53,7 +58,12 @@ def test_notebook_runs_and_writes_its_artifacts(chapter, shared_dir, monkeypatch
     ledger = finish_ledger(MODE, PROJECT)
     mine = ledger[ledger["id"].str.startswith(f"c{int(chapter[2:])}.")]
     assert (mine["mode"].isin(["", MODE])).all()
-    assert (mine["verdict"] != "not-run").any()
+    if chapter in THESIS_CLAIMS:
+        assert (mine["verdict"] != "not-run").any()
+    else:                                  # beyond the thesis: controls only, no verdicts
+        assert mine.empty
+        data = json.loads((root / "claims" / f"{BOOK[chapter].stem}.json").read_text())
+        assert data.get("controls")
 
 
 def test_the_committed_notebooks_have_no_outputs_and_match_their_source():

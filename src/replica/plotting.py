@@ -6,7 +6,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 __all__ = ["som_grid", "class_densities_1d", "data_and_maps_2d", "thesis_vs_replica",
-           "table_3_1_errors", "torque_map", "information_bars", "seed_curves"]
+           "table_3_1_errors", "torque_map", "information_bars", "seed_curves", "condition_curves"]
 
 CLASS_COLOURS = ("tab:blue", "tab:orange")
 
@@ -699,5 +699,28 @@ def seed_curves(curves: dict, thesis: dict | None = None, title=None) -> plt.Fig
         if (thesis or {}).get(name):
             ax.plot([], [], color="tab:red", lw=2, alpha=0.7, label="thesis")
         ax.set(title=name, xlabel="trial", ylim=(0, 100))
+        ax.legend(fontsize=7)
+    return _finish_panels(fig, axes, "successful insertions (%)", title)
+
+
+def condition_curves(table, title=None) -> plt.Figure:
+    """Learning curves of several conditions over seeds
+    (:func:`replica.experiments.ch6.learning_table`): one panel per peg, per condition the
+    mean over seeds of the success per block with a band of one standard deviation (none with
+    a single seed)."""
+    pegs = list(dict.fromkeys(table["peg"]))
+    fig, axes = plt.subplots(1, len(pegs), figsize=(5.2 * len(pegs), 3.6), sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, peg in zip(axes, pegs):
+        part = table[table["peg"] == peg]
+        for cond, g in part.groupby("condition", sort=False):
+            stats = g.groupby(["first_trial", "last_trial"])["success"].agg(["mean", "std"])
+            stats = stats.reset_index()
+            mid = (stats.first_trial + stats.last_trial) / 2
+            line, = ax.plot(mid, stats["mean"], "-o", ms=3, label=cond)
+            sd = stats["std"].fillna(0.0)
+            ax.fill_between(mid, stats["mean"] - sd, stats["mean"] + sd,
+                            color=line.get_color(), alpha=0.15)
+        ax.set(title=f"{peg} ({part.seed.nunique()} seeds)", xlabel="trial", ylim=(0, 100))
         ax.legend(fontsize=7)
     return _finish_panels(fig, axes, "successful insertions (%)", title)

@@ -655,6 +655,9 @@ def _run_task(key, mode, seed):
     elif kind == "diag":
         from . import ch5_diagnostics
         ch5_diagnostics.run_task(key, mode, seed)
+    elif kind == "ch6":
+        from . import ch6
+        ch6.run_task(key, mode, seed)
     else:
         raise ValueError(f"unknown task {key!r}")
     return key, time.time() - t0

@@ -1,0 +1,141 @@
+# %% [markdown]
+# # Beyond the thesis — history, deep RL and what the SOM buys, on the same cell
+#
+# The thesis ends (Sect. 6.3) with its "direct extension": Q-learning over automata extracted
+# from recurrent networks, on the robot. Chapter 3 shows that on a grid world only. A reader
+# today also asks how the SOM and look-up-table learner compares with a deep RL agent trained
+# on the same cell with the same budget of trials, and what the SOM itself contributes. Every
+# number on this page is the replica's own; none has a thesis value, so none has a verdict.
+#
+# All conditions learn on the same starts: trial *k* of every condition starts where trial *k*
+# of chapter 5's learning run of that peg starts, with chapter 5's timeouts (20 s for the
+# cylinder, 30 s for the square) and its motion primitives.
+#
+# | condition | state or input | learner |
+# |---|---|---|
+# | winner | SOM winner x location region (chapter 5's run) | Q table, Boltzmann |
+# | automaton | extracted automaton's state (Elman network over SOM winners) x region | same |
+# | grid | cell of a uniform 4 x 3 x 2 grid over (Mx, My, Mz) x region | same |
+# | kmeans | nearest of 24 k-means centres over the SOM's training torques x region | same |
+# | dqn, ppo | filtered wrench and location, no SOM | Stable-Baselines3 defaults |
+
+# %% tags=["parameters"]
+mode: str = "quick"
+seed: int = 0
+
+# %% tags=["hide-input"]
+import matplotlib.pyplot as plt
+from IPython.display import Markdown
+
+import replica.figures
+from replica import claims, plotting
+from replica.experiments import ch6
+
+sc = ch6.scale(mode)
+run = replica.figures.begin("ch06_beyond", mode=mode, seed=seed,
+                            params={"scale": {k: (list(v) if isinstance(v, tuple) else v)
+                                              for k, v in sc.__dict__.items()}})
+print(f"mode={mode} seed={seed}; pegs {', '.join(sc.pegs)}; {sc.n_seeds} seeds; "
+      f"cylinder {sc.cyl_trials} trials, square {sc.sq_trials}")
+
+# %% tags=["remove-input"]
+display(claims.assume(
+    f"Trial budget: the cylinder learns for {ch6.SCALES['full'].cyl_trials} trials and the "
+    f"square for {ch6.SCALES['full'].sq_trials} in full mode, over "
+    f"{ch6.SCALES['full'].n_seeds} seeds (the thesis's learner has 4,000 and 8,000). Chapter "
+    "5's Markov-state control learns the square to 91% by trial 1,500, so a state that carries "
+    "the direction to the hole shows it within this budget; the thesis's counts for five "
+    "conditions, two pegs and three seeds would be about 5 million simulated seconds.",
+    "The Elman network reads SOM winners only, as chapter 3's networks read percepts only: 24 "
+    "one-hot inputs and outputs, 2 hidden units, learning rate 0.04 and momentum 0.7 "
+    f"(Sect. 3.5.3), {ch6.SCALES['full'].elman_epochs} epochs, trained on two thirds of the "
+    f"winner sequences of {ch6.SCALES['full'].record_trials} random trials and validated on "
+    f"the rest; each hidden unit's [0, 1] is cut into {ch6.SCALES['full'].intervals} intervals "
+    "for the extraction. The learner's state is the automaton's state after the current "
+    "reading, times the location region; a transition the automaton lacks re-synchronises as "
+    "if the trial started there (else an extra unknown state).",
+    "The uniform grid spans the 1st to 99th percentiles of the SOM's training torques on each "
+    "channel, with 4 cells on Mx, 3 on My and 2 on Mz (24, the SOM's units; the outer cells are "
+    "open-ended); k-means (scikit-learn, 10 starts) finds 24 centres in the same torques, in "
+    "N m, as the SOM does.",
+    "DQN and PPO run with Stable-Baselines3's documented defaults (MlpPolicy; DQN's "
+    "exploration falls over the first tenth of an upper bound of the run's steps, the "
+    "trials times the longest trial's steps). Their inputs are the filtered force (N), torque "
+    "(in 0.01 N m) and location (mm, degrees), so that each is of order one; not the clock, "
+    "which the tables do not see either. One CPU thread.",
+))
+
+# %% [markdown]
+# ## The runs
+#
+# Every run is a task of one Dask graph with the chapter 5 tasks it reads (maps, their data,
+# the winner-state learning runs), cached and resumable like chapter 5's.
+
+# %%
+tasks = ch6.run_all(mode, workers=2, progress=False)
+print(f"{len(tasks)} tasks")
+
+# %% [markdown]
+# ## The automata extracted on the robot
+#
+# Cells: partition cells the network's hidden state visits on the training sequences (the
+# NFA's states); then the states of the determinised and of the minimal automaton. The network
+# predicts the next winner; its mean squared error (summed over the 24 outputs) is set against
+# always predicting each winner's frequency.
+
+# %%
+autom = ch6.automaton_table(mode)
+replica.figures.save(autom, "ch6.1-automata")
+autom.round(3)
+
+# %% [markdown]
+# ## Learning curves
+#
+# Success within the timeout per block of trials, the mean over seeds with one standard
+# deviation.
+
+# %%
+table = ch6.learning_table(mode)
+replica.figures.save(table, "ch6.2-learning")
+fig = plotting.condition_curves(table, f"learning on the same starts (per {sc.block} trials)")
+replica.figures.save(fig, "ch6.2-learning")
+plt.close("all")
+
+# %%
+summary = ch6.summary_table(mode)
+replica.figures.save(summary, "ch6.3-summary")
+for r in summary.itertuples(index=False):
+    claims.control(f"beyond the thesis, {r.peg}, {r.condition}: last block within the timeout "
+                   "(%)", round(float(r[6]), 1),
+                   note=f"mean of {r.seeds} seeds, trials {r.trials - sc.block + 1}-{r.trials}")
+summary.round(1)
+
+# %% [markdown]
+# ## The answers
+
+# %%
+def _last(peg, cond):
+    row = summary[(summary.peg == peg) & (summary.condition == cond)]
+    return (float(row["last block %"].iloc[0]), float(row["last sd"].fillna(0).iloc[0])) \
+        if len(row) else (float("nan"), float("nan"))
+
+
+lines = []
+for peg in sc.pegs:
+    (w, ws), (a, as_) = _last(peg, "winner"), _last(peg, "automaton")
+    (g, gs), (k, ks) = _last(peg, "grid"), _last(peg, "kmeans")
+    verdict = "helps" if a - w > max(ws, as_, 1e-9) else (
+        "hurts" if w - a > max(ws, as_, 1e-9) else "makes no difference beyond the seed spread")
+    lines.append(f"- **History, {peg}:** the automaton state {verdict}: {a:.1f} ± {as_:.1f}% "
+                 f"against {w:.1f} ± {ws:.1f}% for the SOM winner in the last block.")
+    if "dqn" in set(summary.condition):
+        (d, ds), (p, ps) = _last(peg, "dqn"), _last(peg, "ppo")
+        lines.append(f"- **Deep RL, {peg}:** DQN {d:.1f} ± {ds:.1f}% and PPO {p:.1f} ± {ps:.1f}% "
+                     f"against {w:.1f} ± {ws:.1f}% for the SOM + Q table in the last block.")
+    lines.append(f"- **What the SOM buys, {peg}:** {w:.1f} ± {ws:.1f}% with the SOM, "
+                 f"{g:.1f} ± {gs:.1f}% with a uniform grid and {k:.1f} ± {ks:.1f}% with "
+                 "k-means of as many cells.")
+if mode != "full":
+    lines.append(f"\n({mode} mode: {sc.sq_trials} trials, {sc.n_seeds} seed(s): too few for "
+                 "any of these numbers to mean anything; the full mode's are the results.)")
+Markdown("\n".join(lines))

@@ -1,0 +1,707 @@
+"""Beyond the thesis: its own future work on the robot, and deep RL on the same cell.
+
+The thesis closes (Sect. 6.3) with Q-learning over automata extracted from recurrent networks on
+the robot as its "direct extension"; chapter 3 shows that on a grid world only. This module runs
+it on the simulated cell of chapter 5, beside the questions a reader asks today, all on the same
+starts (trial ``k`` of every condition starts where trial ``k`` of chapter 5's learning run of
+the peg starts) and with the same trial budget:
+
+* ``"winner"``: chapter 5's learner (SOM winner x location region), its runs read from the
+  chapter's cache (:func:`replica.experiments.ch5.learning_run`);
+* ``"automaton"``: the state of an automaton extracted from an Elman network that predicts the
+  next SOM winner (:func:`extract_automaton`), times the location region
+  (:class:`AutomatonFeatures`);
+* ``"grid"``: a uniform grid over the torques with as many cells as the SOM has units
+  (:class:`GridFeatures`), times the location region;
+* ``"kmeans"``: scikit-learn's k-means with 24 centres fitted to the SOM's own training torques
+  (:class:`KMeansFeatures`), times the location region;
+* ``"dqn"`` and ``"ppo"``: Stable-Baselines3's DQN and PPO with their documented default
+  settings, observing the filtered wrench and the location (no SOM, no regions;
+  :class:`DeepRLObservation`), from the optional ``[rl]`` extra.
+
+Every run is a task of a Dask graph run by :func:`run_all` (the machinery of chapter 5:
+:func:`replica.experiments.ch5.run_all`), cached under the chapter 5 cache of the mode and
+keyed by the code that computes it, so an interrupted run resumes (the tabular runs from their
+checkpoints; a deep RL run starts again).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import math
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .. import automata, elman
+from ..agent import (
+    LOG_COLUMNS,
+    N_UNITS,
+    PEG_ACTIONS,
+    LearningPolicy,
+    LocationRegions,
+    QLearner,
+    RandomPolicy,
+    SOMFeatures,
+    run_trials,
+    trial_streams,
+)
+from . import ch5, pick_scale
+
+__all__ = ["Scale", "SCALES", "scale", "CONDITIONS", "TABULAR", "DEEP", "GRID_SHAPE",
+           "GridFeatures", "KMeansFeatures", "AutomatonFeatures", "HistoryPerception",
+           "DeepRLObservation", "record_sequences", "extract_automaton", "ExtractedAutomaton",
+           "features_for", "learning_log", "tasks", "run_all", "learning_table",
+           "summary_table", "automaton_table", "deep_rl_available"]
+
+#: the conditions compared, in the order of the tables
+CONDITIONS = ("winner", "automaton", "grid", "kmeans", "dqn", "ppo")
+#: those learnt by chapter 5's tabular Q-learner, with the state of their features x region
+TABULAR = ("winner", "automaton", "grid", "kmeans")
+#: those learnt by Stable-Baselines3
+DEEP = ("dqn", "ppo")
+#: cells of the uniform torque grid per channel (Mx, My, Mz): 4 x 3 x 2 = 24, the SOM's units;
+#: Mz, the smallest and least informative channel of chapter 5's diagnostics, gets the fewest
+GRID_SHAPE = (4, 3, 2)
+#: the recorded sequences the Elman network is trained on; the rest validate it
+TRAIN_SHARE = 2 / 3
+
+
+@dataclass(frozen=True)
+class Scale:
+    """What one mode runs.
+
+    The full mode runs the cylinder for 1,500 trials and the square for 2,000, over 3 seeds
+    (the thesis's learner gets 4,000 and 8,000): chapter 5's Markov-state control learns the
+    square to 91% by trial 1,500, so a state that carries the direction to the hole shows it
+    within this budget, and five conditions x two pegs x three seeds at the thesis's counts
+    would be about 5 million simulated seconds (days on two cores). Timeouts are chapter 5's
+    (20 s and 30 s)."""
+
+    pegs: tuple = ("cylinder", "square")
+    cyl_trials: int = 1500
+    sq_trials: int = 2000
+    n_seeds: int = 3
+    record_trials: int = 300        # random trials whose SOM winners train the Elman network
+    elman_hidden: int = 2           # Sect. 3.5.3's networks have 2 hidden units
+    elman_epochs: int = 150         # Sect. 3.5.3
+    intervals: int = 4              # partition of each hidden unit's [0, 1] (Sect. 3.3)
+    n_clusters: int = N_UNITS
+    block: int = 500                # trials per point of the learning curves
+    checkpoint_every: int = 100
+
+    def __post_init__(self):
+        for k, v in asdict(self).items():
+            if k != "pegs" and not v > 0:
+                raise ValueError(f"Scale.{k} must be positive, got {v!r}")
+        bad = set(self.pegs) - set(PEG_ACTIONS)
+        if not self.pegs or bad:
+            raise ValueError(f"Scale.pegs must name pegs of {sorted(PEG_ACTIONS)}, got "
+                             f"{self.pegs!r}")
+
+
+SCALES = {
+    "smoke": Scale(pegs=("square",), cyl_trials=2, sq_trials=2, n_seeds=1, record_trials=3,
+                   elman_epochs=5, block=2, checkpoint_every=2),
+    "quick": Scale(pegs=("square",), cyl_trials=20, sq_trials=20, n_seeds=1, record_trials=16,
+                   elman_epochs=40, block=10, checkpoint_every=10),
+    "full": Scale(),
+}
+
+
+def scale(mode: str) -> Scale:
+    """The scale of ``mode`` (smoke, quick or full)."""
+    return pick_scale(SCALES, mode)
+
+
+def _trials(sc: Scale, peg: str) -> int:
+    return sc.cyl_trials if peg == "cylinder" else sc.sq_trials
+
+
+def _timeout(mode: str, peg: str) -> float:
+    return ch5._timeout(ch5.scale(mode), peg)
+
+
+# ---------------------------------------------------------------------------- cache
+@functools.lru_cache(maxsize=1)
+def _code_hash() -> str:
+    """A key of the code this module's results depend on: this module, the Elman network and
+    the automata (without docstrings and comments), and chapter 5's (its source hash)."""
+    here = Path(__file__).resolve()
+    h = hashlib.sha256(ch5._source_hash().encode())
+    for f in (here, here.parents[1] / "elman.py", here.parents[1] / "automata.py"):
+        h.update(f.name.encode())
+        h.update(ch5._code_key(f))
+    return h.hexdigest()[:8]
+
+
+def _folder(mode: str) -> Path:
+    return ch5.cache_dir(mode) / "ch6" / _code_hash()
+
+
+def _run_tag(sc: Scale, mode: str, peg: str, condition: str) -> str:
+    return ch5._tag(peg, condition, _trials(sc, peg), _timeout(mode, peg),
+                    ch5._som_tag(ch5.scale(mode), peg), asdict(sc))
+
+
+# ---------------------------------------------------------------------------- features
+class GridFeatures:
+    """A uniform grid over the torques ``(Mx, My, Mz)``: ``shape[c]`` equal cells per channel
+    between ``low[c]`` and ``high[c]``, the outer cells open-ended; feature
+    ``(i_x * shape[1] + i_y) * shape[2] + i_z``.
+
+    :meth:`fit` takes the range from the 1st and 99th percentiles of training torques."""
+
+    def __init__(self, shape=GRID_SHAPE, low=None, high=None):
+        shape = tuple(int(n) for n in shape)
+        if len(shape) != 3 or min(shape) < 1:
+            raise ValueError(f"shape must be 3 positive cell counts, got {shape!r}")
+        self.shape = shape
+        self.low = None if low is None else np.asarray(low, dtype=float)
+        self.high = None if high is None else np.asarray(high, dtype=float)
+        if self.low is not None:
+            self._check_range()
+
+    def _check_range(self):
+        if (self.low.shape != (3,) or self.high.shape != (3,)
+                or not np.all(np.isfinite(self.low)) or not np.all(self.high > self.low)):
+            raise ValueError(f"low and high must be 3 finite numbers with high > low, got "
+                             f"{self.low!r} and {self.high!r}")
+
+    def fit(self, X) -> GridFeatures:
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != 3 or len(X) < 2 or not np.all(np.isfinite(X)):
+            raise ValueError(f"X must be finite torques of shape (n >= 2, 3), got {X.shape}")
+        self.low, self.high = np.percentile(X, 1, axis=0), np.percentile(X, 99, axis=0)
+        self._check_range()
+        return self
+
+    @property
+    def n_features(self) -> int:
+        return int(np.prod(self.shape))
+
+    def settings(self) -> dict:
+        return {"kind": "grid", "shape": list(self.shape), "low": self.low.tolist(),
+                "high": self.high.tolist()}
+
+    def transform(self, torques) -> np.ndarray:
+        """The cell of each row of ``torques`` (n, 3)."""
+        if self.low is None:
+            raise ValueError("the grid has no range: fit it or give low and high")
+        t = np.asarray(torques, dtype=float)
+        n = np.asarray(self.shape)
+        idx = np.floor((t - self.low) / (self.high - self.low) * n).astype(np.int64)
+        idx = np.clip(idx, 0, n - 1)
+        return (idx[:, 0] * n[1] + idx[:, 1]) * n[2] + idx[:, 2]
+
+    def __call__(self, torque) -> int:
+        t = np.asarray(torque, dtype=float)
+        if t.shape != (3,) or not np.isfinite(t).all():
+            raise ValueError(f"torque must be 3 finite numbers (Mx, My, Mz), got {t.tolist()}")
+        return int(self.transform(t[None, :])[0])
+
+
+class KMeansFeatures:
+    """The nearest of k centres found by scikit-learn's ``KMeans`` over training torques.
+
+    The fit runs on one thread: KMeans sums over chunks in parallel, and a different thread
+    count moves the centres in their last digits."""
+
+    def __init__(self, n_clusters: int = N_UNITS, random_state=0):
+        self.n_clusters = n_clusters
+        self.random_state = random_state
+        self.centres = None
+
+    def fit(self, X) -> KMeansFeatures:
+        from sklearn.cluster import KMeans
+
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != 3 or not np.all(np.isfinite(X)):
+            raise ValueError(f"X must be finite torques of shape (n, 3), got {X.shape}")
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(1):
+            km = KMeans(self.n_clusters, n_init=10, random_state=self.random_state).fit(X)
+        self.centres = km.cluster_centers_
+        return self
+
+    @property
+    def n_features(self) -> int:
+        return int(self.n_clusters)
+
+    def settings(self) -> dict:
+        return {"kind": "kmeans", "centres": None if self.centres is None
+                else self.centres.tolist()}
+
+    def __call__(self, torque) -> int:
+        if self.centres is None:
+            raise ValueError("fit the k-means features before using them")
+        t = np.asarray(torque, dtype=float)
+        if t.shape != (3,) or not np.isfinite(t).all():
+            raise ValueError(f"torque must be 3 finite numbers (Mx, My, Mz), got {t.tolist()}")
+        d = self.centres - t
+        return int(np.argmin(np.einsum("ij,ij->i", d, d)))
+
+
+class AutomatonFeatures:
+    """The state of an automaton that reads the SOM winner of each reading of a trial.
+
+    Before the first reading of a trial the automaton is in its initial state (:meth:`reset`);
+    each reading's winner takes it along its transition. A transition the automaton has no
+    entry for re-synchronises as if the trial had started at that winner, and failing that goes
+    to an extra *unknown* state (:func:`replica.automata.transition_table_for_learning`), so
+    there are ``n_states + 1`` features. The feature is the state after the current reading:
+    what the network's hidden state, partitioned, keeps of the winners so far.
+    """
+
+    def __init__(self, automaton: automata.Automaton, winner: SOMFeatures):
+        if not isinstance(automaton, automata.Automaton):
+            raise TypeError(f"automaton must be a replica.automata.Automaton, got "
+                            f"{type(automaton).__name__}")
+        if len(automaton.alphabet) != winner.n_features:
+            raise ValueError(f"the automaton reads {len(automaton.alphabet)} symbols, the map "
+                             f"has {winner.n_features} units")
+        table, initial = automata.transition_table_for_learning(automaton, 1)
+        self.automaton = automaton
+        self.winner = winner
+        self._table = table[:, :winner.n_features]
+        self._initial = int(initial)
+        self._q = self._initial
+
+    @property
+    def n_features(self) -> int:
+        return int(self._table.shape[0])
+
+    def settings(self) -> dict:
+        return {"kind": "automaton", "n_states": int(self.automaton.n_states),
+                "winner": self.winner.settings()}
+
+    def reset(self) -> None:
+        self._q = self._initial
+
+    def __call__(self, torque) -> int:
+        self._q = int(self._table[self._q, self.winner(torque)])
+        return self._q
+
+
+class HistoryPerception:
+    """State identification with features that remember the trial's readings: ``features``
+    state x location region, like :class:`replica.agent.Perception`.
+
+    :func:`replica.agent.run_trials` asks for the state of an observation twice (as the next
+    state of one step and the state of the next); the features read each observation once (an
+    observation is known by its time, which grows within a trial). :meth:`reset` starts a
+    trial; wrapped in :class:`_ResettingEnv`, the environment calls it on every ``reset``.
+    """
+
+    def __init__(self, features, regions: LocationRegions):
+        self.features = features
+        self.regions = regions
+        self._last = (None, None)
+
+    @property
+    def n_states(self) -> int:
+        return self.features.n_features * self.regions.n_regions
+
+    def settings(self) -> dict:
+        from ..agent import settings_of
+        return {"features": settings_of(self.features), "regions": settings_of(self.regions)}
+
+    def reset(self) -> None:
+        self.features.reset()
+        self._last = (None, None)
+
+    def __call__(self, obs: dict) -> int:
+        t = float(obs["time"])
+        if self._last[0] != t:
+            self._last = (t, self.features(obs["torque"]))
+        return int(self._last[1] * self.regions.n_regions + self.regions(obs["location"]))
+
+
+class _ResettingEnv:
+    """An environment whose ``reset`` also resets a perception's memory (everything else is
+    the wrapped environment's)."""
+
+    def __init__(self, env, perception: HistoryPerception):
+        self._env = env
+        self._perception = perception
+
+    def reset(self, *args, **kwargs):
+        self._perception.reset()
+        return self._env.reset(*args, **kwargs)
+
+    def __getattr__(self, name):
+        return getattr(self._env, name)
+
+
+# ---------------------------------------------------------------------------- sequences
+def _winner(peg: str, mode: str, seed: int) -> SOMFeatures:
+    center, spread = ch5.som_scaling(peg, mode, seed)
+    return SOMFeatures(ch5.trained_som(peg, mode, seed), center, spread)
+
+
+def _regions(peg: str) -> LocationRegions:
+    return LocationRegions(n_angle_segments=1 if peg == "cylinder" else 3)
+
+
+class _Recorder:
+    """Perception of random trials that keeps each trial's SOM winners."""
+
+    n_states = 1
+
+    def __init__(self, winner):
+        self.winner = winner
+        self.trials: list[list[int]] = []
+        self._last = None
+
+    def start(self):
+        self.trials.append([])
+        self._last = None
+
+    def __call__(self, obs):
+        t = float(obs["time"])
+        if self._last != t:
+            self._last = t
+            self.trials[-1].append(self.winner(obs["torque"]))
+        return 0
+
+    def reset(self):
+        self.start()
+
+    def settings(self):
+        return {"kind": "recorder"}
+
+
+def _record_task(peg: str, mode: str, seed: int) -> Path:
+    sc = scale(mode)
+    path = _folder(mode) / f"sequences_{peg}_{_run_tag(sc, mode, peg, 'record')}_s{seed}.npz"
+    if path.is_file():
+        return path
+    rec = _Recorder(_winner(peg, mode, seed))
+    env = _ResettingEnv(ch5._env(peg, _timeout(mode, peg)), rec)
+    run_trials(env, rec, RandomPolicy(PEG_ACTIONS[peg]), sc.record_trials,
+               seed=ch5._key(f"ch6_record_{peg}", seed), progress=False)
+    lengths = np.array([len(s) for s in rec.trials], dtype=np.int64)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez(tmp, symbols=np.concatenate(rec.trials).astype(np.int64), lengths=lengths)
+    os.replace(tmp, path)
+    return path
+
+
+def record_sequences(peg: str, mode: str, seed: int = 0) -> list[np.ndarray]:
+    """The SOM winners of each reading of ``record_trials`` random trials of ``peg`` (its own
+    map of ``seed``; chapter 5's timeouts), one array per trial."""
+    with np.load(_record_task(peg, mode, seed)) as z:
+        symbols, lengths = z["symbols"], z["lengths"]
+    return [a for a in np.split(symbols, np.cumsum(lengths)[:-1]) if len(a)]
+
+
+@dataclass
+class ExtractedAutomaton:
+    """An Elman network trained on recorded winner sequences and the automaton extracted from
+    it by dynamic state partitioning, determinised and minimised."""
+
+    peg: str
+    network: elman.ElmanNetwork
+    n_cells: int                # partition cells visited (NFA states)
+    dfa_states: int
+    automaton: automata.Automaton
+    mse_train: float
+    mse_valid: float
+    baseline_mse: float          # predicting each winner's training frequency, on validation
+    acceptance: float            # share of validation sequences the automaton reads through
+
+
+def extract_automaton(peg: str, mode: str, seed: int = 0) -> ExtractedAutomaton:
+    """Sect. 3.3's extraction on the robot: an Elman network (24 inputs and outputs, the map's
+    units; 2 hidden units; learning rate 0.04 and momentum 0.7 as in Sect. 3.5.3) learns to
+    predict the next winner of :func:`record_sequences`; its hidden states on the training
+    sequences, partitioned into ``intervals`` per unit, give an NFA that is determinised and
+    minimised (:mod:`replica.automata`)."""
+    sc = scale(mode)
+    seqs = record_sequences(peg, mode, seed)
+    if len(seqs) < 2:
+        raise ValueError(f"need at least 2 recorded sequences, got {len(seqs)}")
+    n_train = max(1, int(round(len(seqs) * TRAIN_SHARE)))
+    train, valid = seqs[:n_train], seqs[n_train:] or seqs[:1]
+    rng = np.random.default_rng(ch5._key(f"ch6_elman_{peg}", seed))
+    net = elman.ElmanNetwork(N_UNITS, n_hidden=sc.elman_hidden, learning_rate=0.04,
+                             momentum=0.7, n_epochs=sc.elman_epochs, random_state=rng)
+    net.fit(train, validation=valid)
+    initial, triples = elman.partition_transitions(net, train, sc.intervals)
+    alphabet = tuple(f"u{i}" for i in range(N_UNITS))
+    nfa = automata.from_transitions(initial, triples, alphabet)
+    dfa = nfa.determinize()
+    minimal = automata.minimize(dfa)
+    freq = np.bincount(np.concatenate(train), minlength=N_UNITS) / sum(map(len, train))
+    onehot = np.eye(N_UNITS)[np.concatenate([s[1:] for s in valid])]
+    baseline = float(np.mean(np.sum((onehot - freq) ** 2, axis=1)))   # Elman.mse's convention
+    acceptance = float(np.mean([minimal.accepts([alphabet[k] for k in s]) for s in valid]))
+    return ExtractedAutomaton(peg, net, len({q for q, _, _ in triples} | {initial}),
+                              dfa.n_states, minimal, net.mse(train), net.mse(valid), baseline,
+                              acceptance)
+
+
+def features_for(condition: str, peg: str, mode: str, seed: int = 0):
+    """The feature extractor of a tabular condition for ``peg`` and ``seed``."""
+    if condition not in TABULAR:
+        raise ValueError(f"condition must be one of {TABULAR}, got {condition!r}")
+    winner = _winner(peg, mode, seed)
+    if condition == "winner":
+        return winner
+    if condition == "automaton":
+        return AutomatonFeatures(extract_automaton(peg, mode, seed).automaton, winner)
+    X = ch5.som_data(peg, mode, seed)
+    if condition == "grid":
+        return GridFeatures().fit(X)
+    return KMeansFeatures(scale(mode).n_clusters,
+                          random_state=ch5._key(f"ch6_kmeans_{peg}", seed)[1]).fit(X)
+
+
+# ---------------------------------------------------------------------------- deep RL
+def deep_rl_available() -> bool:
+    """Whether Stable-Baselines3 (the ``[rl]`` extra) can be imported."""
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+#: the units of the deep learners' inputs: force in N, torque in 0.01 N m, location in mm and
+#: degrees, so that each input's typical size is of order one (an MLP's default initialisation
+#: expects that; in SI units the torques would be about 0.01)
+OBS_UNITS = np.array([1.0, 1.0, 1.0, 0.01, 0.01, 0.01, 1e-3, 1e-3, 1.0])
+
+
+def _gym():
+    import gymnasium
+    return gymnasium
+
+
+class DeepRLObservation:
+    """A gymnasium wrapper for the deep learners: the observation is the filtered wrench and
+    the location, ``(Fx, Fy, Fz, Mx, My, Mz, dx, dy, dyaw)`` in :data:`OBS_UNITS`; each reset
+    starts the next trial of a run on the same starts as chapter 5's (the seed SB3 passes is
+    not used), and each finished trial is a row of :attr:`rows` (the columns of
+    :data:`replica.agent.LOG_COLUMNS`, temperature NaN)."""
+
+    def __new__(cls, env, seed_key):
+        gymnasium = _gym()
+
+        class _Wrapper(gymnasium.Wrapper):
+            def __init__(self, env, seed_key):
+                super().__init__(env)
+                bound = np.concatenate([env.unwrapped.wrench_bound,
+                                        env.observation_space["location"].high]) / OBS_UNITS
+                self.observation_space = gymnasium.spaces.Box(-bound, bound, dtype=np.float64)
+                self.seed_key = seed_key
+                self.rows: list = []
+                self._trial = 0
+
+            def _flat(self, obs):
+                v = np.concatenate([obs["force"], obs["torque"], obs["location"]])
+                return np.clip(v / OBS_UNITS, self.observation_space.low,
+                               self.observation_space.high)
+
+            def reset(self, *, seed=None, options=None):
+                env_seed, _ = trial_streams(self.seed_key, self._trial)
+                obs, info = self.env.reset(seed=env_seed, options=options)
+                return self._flat(obs), info
+
+            def step(self, action):
+                obs, r, term, trunc, info = self.env.step(int(action))
+                if term or trunc:
+                    self.rows.append((self._trial, float(info["start_offset"][0]),
+                                      float(info["start_offset"][1]),
+                                      float(info["start_yaw_deg"]), int(info["steps"]),
+                                      float(info["time"]), bool(info["success"]),
+                                      int(info["false_alarms"]), math.nan))
+                    self._trial += 1
+                return self._flat(obs), r, term, trunc, info
+
+        return _Wrapper(env, seed_key)
+
+
+def _deep_run(condition: str, peg: str, n: int, mode: str, seed: int) -> pd.DataFrame:
+    """``n`` trials of SB3's ``DQN`` or ``PPO`` (documented defaults, one CPU thread) learning
+    ``peg`` on chapter 5's starts; the trial log."""
+    if not deep_rl_available():
+        raise ImportError("the deep RL conditions need Stable-Baselines3: pip install "
+                          "'replica[rl]'")
+    import torch
+    from stable_baselines3 import DQN, PPO
+    from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
+
+    torch.set_num_threads(1)
+    timeout = _timeout(mode, peg)
+    env = DeepRLObservation(ch5._env(peg, timeout), ch5._key(f"learn_{peg}", seed))
+    steps_per_s = env.unwrapped.metadata["render_fps"]     # one frame per step
+    # an upper bound of the steps of n trials: DQN's exploration schedule is a fraction of it
+    budget = int(n * (math.ceil(timeout * steps_per_s) + 2))
+    algo = {"dqn": DQN, "ppo": PPO}[condition]
+    model = algo("MlpPolicy", env, seed=int(ch5._key(f"ch6_{condition}_{peg}", seed)[1]),
+                 device="cpu", verbose=0)
+    model.learn(total_timesteps=budget, callback=StopTrainingOnMaxEpisodes(n, verbose=0))
+    rows = env.rows[:n]
+    if len(rows) < n:
+        raise RuntimeError(f"{condition} ran {len(rows)} trials of {n} within its step budget")
+    return pd.DataFrame(rows, columns=list(LOG_COLUMNS))
+
+
+# ---------------------------------------------------------------------------- runs
+def _learning_task(condition: str, peg: str, mode: str, seed: int) -> pd.DataFrame:
+    sc = scale(mode)
+    n = _trials(sc, peg)
+    if condition == "winner":
+        log = ch5.learning_run(peg, mode, seed, progress=False).log
+        if len(log) < n:
+            raise ValueError(f"chapter 5's {peg} run of {mode} mode has {len(log)} trials, "
+                             f"fewer than the {n} compared here")
+        return log.iloc[:n].reset_index(drop=True)
+    folder = _folder(mode) / f"{condition}_{peg}_{_run_tag(sc, mode, peg, condition)}_s{seed}"
+    if condition in DEEP:
+        path = folder / "log.csv"
+        if path.is_file():
+            return pd.read_csv(path)
+        log = _deep_run(condition, peg, n, mode, seed)
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        log.to_csv(tmp, index=False)
+        os.replace(tmp, path)
+        return log
+    features = features_for(condition, peg, mode, seed)
+    regions = _regions(peg)
+    env = ch5._env(peg, _timeout(mode, peg))
+    if condition == "automaton":
+        perception = HistoryPerception(features, regions)
+        env = _ResettingEnv(env, perception)
+    else:
+        from ..agent import Perception
+        perception = Perception(features, regions)
+    learner = QLearner(perception.n_states, PEG_ACTIONS[peg], **ch5.LEARNER)
+    return run_trials(env, perception, LearningPolicy(learner), n,
+                      seed=ch5._key(f"learn_{peg}", seed), checkpoint_dir=folder,
+                      checkpoint_every=sc.checkpoint_every, progress=False,
+                      timeout_terminal=ch5.TIMEOUT_TERMINAL)
+
+
+def learning_log(condition: str, peg: str, mode: str, seed: int = 0) -> pd.DataFrame:
+    """The trial log of one condition's learning run (computed, or read from the cache)."""
+    if condition not in CONDITIONS:
+        raise ValueError(f"condition must be one of {CONDITIONS}, got {condition!r}")
+    if peg not in PEG_ACTIONS:
+        raise ValueError(f"unknown peg {peg!r}; expected one of {sorted(PEG_ACTIONS)}")
+    return _learning_task(condition, peg, mode, int(seed))
+
+
+def _conditions() -> tuple:
+    return CONDITIONS if deep_rl_available() else TABULAR
+
+
+def _seeded(s: int, *key) -> tuple:
+    """Chapter 5's key convention: a task of the first seed is its key, of seed ``s`` > 0
+    ``("seed", s, *key)``."""
+    return tuple(key) if s == 0 else ("seed", s, *key)
+
+
+def tasks(mode: str) -> list[tuple]:
+    """The graph's tasks ``(key, dependencies, cost)`` in chapter 5's key convention (keys
+    ``("ch6", condition, peg)`` for the first seed, ``("seed", s, "ch6", condition, peg)`` for
+    the others), after the chapter 5 tasks they read (the map; its data for the grid and
+    k-means; the learning run for ``"winner"``); cost in simulated seconds. The deep learners
+    are left out when Stable-Baselines3 is not installed."""
+    sc = scale(mode)
+    out = []
+    for s in range(sc.n_seeds):
+        for peg in sc.pegs:
+            som = _seeded(s, "som", peg)
+            cost = _trials(sc, peg) * _timeout(mode, peg) * 0.95
+            for cond in _conditions():
+                deps = (som,)
+                if cond == "winner":
+                    deps = (_seeded(s, "learn", peg),)
+                elif cond in ("grid", "kmeans"):
+                    deps = (_seeded(s, "som_data", peg), som)
+                out.append((_seeded(s, "ch6", cond, peg), deps,
+                            1.0 if cond == "winner" else cost))
+    return out
+
+
+def run_task(key, mode: str, seed: int) -> None:
+    """Compute one task of :func:`tasks` (``key`` without its seed prefix)."""
+    _, cond, peg = key
+    learning_log(cond, peg, mode, seed)
+
+
+def run_all(mode: str, workers: int = 2, progress: bool = True,
+            scheduler: str | None = None) -> pd.DataFrame:
+    """Every run of this module as one Dask graph with the chapter 5 tasks it reads
+    (:func:`replica.experiments.ch5.run_all`'s machinery: a LocalCluster of ``workers``
+    processes, this process, or the cluster at ``scheduler``); the table of tasks run."""
+    mine = tasks(mode)
+    upstream = {d for _, deps, _ in mine for d in deps}
+    graph = ch5._task_graph(mode, 0, only=upstream)
+    for key, deps, cost in mine:
+        graph[key] = (deps, cost)
+    return ch5._execute(graph, mode, 0, workers, progress, scheduler, f"ch6 {mode}")
+
+
+# ---------------------------------------------------------------------------- tables
+def learning_table(mode: str, block: int | None = None) -> pd.DataFrame:
+    """Success per ``block`` trials (per cent, within the peg's timeout) of every condition,
+    peg and seed: columns ``peg``, ``condition``, ``seed``, ``first_trial``, ``last_trial``,
+    ``success``."""
+    sc = scale(mode)
+    block = sc.block if block is None else block
+    rows = []
+    for peg in sc.pegs:
+        for cond in _conditions():
+            for s in range(sc.n_seeds):
+                log = learning_log(cond, peg, mode, s)
+                b = ch5.success_per_block(log, block=min(block, len(log)),
+                                          within=_timeout(mode, peg))
+                rows.append(b.assign(peg=peg, condition=cond, seed=s))
+    df = pd.concat(rows, ignore_index=True)
+    return df[["peg", "condition", "seed", "first_trial", "last_trial", "success"]]
+
+
+def summary_table(mode: str, target: float = 80.0) -> pd.DataFrame:
+    """Per peg and condition, over seeds: the success of the first and the last block (mean and
+    standard deviation, per cent within the timeout) and the first trial whose block reaches
+    ``target`` per cent (the earliest over seeds; NaN where no block does)."""
+    t = learning_table(mode)
+    rows = []
+    for (peg, cond), g in t.groupby(["peg", "condition"], sort=False):
+        first = g[g.first_trial == g.first_trial.min()].success
+        last = g[g.last_trial == g.last_trial.max()].success
+        reach = [sub[sub.success >= target].first_trial.min() for _, sub in g.groupby("seed")]
+        rows.append({"peg": peg, "condition": cond, "seeds": g.seed.nunique(),
+                     "trials": int(g.last_trial.max()),
+                     "first block %": first.mean(), "first sd": first.std(ddof=1),
+                     "last block %": last.mean(), "last sd": last.std(ddof=1),
+                     f"trial reaching {target:.0f}%": float(np.nanmin(reach))
+                     if not all(pd.isna(reach)) else math.nan})
+    return pd.DataFrame(rows)
+
+
+def automaton_table(mode: str) -> pd.DataFrame:
+    """The extracted automata per peg and seed: partition cells visited, DFA and minimal DFA
+    states, the Elman network's mean squared error on training and validation sequences
+    against the frequency baseline, and the share of validation sequences the automaton
+    reads through."""
+    sc = scale(mode)
+    rows = []
+    for peg in sc.pegs:
+        for s in range(sc.n_seeds):
+            e = extract_automaton(peg, mode, s)
+            rows.append({"peg": peg, "seed": s, "cells": e.n_cells, "DFA states": e.dfa_states,
+                         "minimal states": e.automaton.n_states, "MSE train": e.mse_train,
+                         "MSE valid": e.mse_valid, "MSE frequency baseline": e.baseline_mse,
+                         "validation read through": e.acceptance})
+    return pd.DataFrame(rows)

@@ -1,0 +1,200 @@
+"""Beyond the thesis (replica.experiments.ch6): the feature extractors, the history-keeping
+perception, the deep learners' wrapper, and a smoke-scale graph of every condition."""
+
+import os
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from replica import automata
+from replica.agent import LOG_COLUMNS, SOMFeatures, trial_streams
+from replica.experiments import ch5, ch6
+from replica.som import SOM
+
+
+def _som_features(n_units=24):
+    """A 6 x 4 map whose unit k sits at (k, 0, 0): the winner of (x, 0, 0) is round(x)."""
+    cb = np.zeros((n_units, 3))
+    cb[:, 0] = np.arange(n_units)
+    return SOMFeatures(SOM(6, 4, topology="hexa").set_codebook(cb))
+
+
+# ---------------------------------------------------------------------------- grid
+def test_grid_cells_follow_the_channels_and_the_outer_cells_are_open():
+    g = ch6.GridFeatures((4, 3, 2), low=[0, 0, 0], high=[4, 3, 2])
+    assert g.n_features == 24
+    assert g([0.5, 0.5, 0.5]) == 0
+    assert g([3.5, 2.5, 1.5]) == 23
+    assert g([1.5, 0.5, 0.5]) == 6          # one cell on Mx is 3 x 2 features
+    assert g([0.5, 1.5, 0.5]) == 2
+    assert g([0.5, 0.5, 1.5]) == 1
+    assert g([-100, -100, -100]) == 0 and g([100, 100, 100]) == 23
+    np.testing.assert_array_equal(g.transform([[0.5, 0.5, 0.5], [3.5, 2.5, 1.5]]), [0, 23])
+
+
+def test_grid_fit_spans_the_1st_to_99th_percentiles():
+    X = np.random.default_rng(0).normal(size=(5000, 3)) * [1, 2, 3]
+    g = ch6.GridFeatures().fit(X)
+    np.testing.assert_allclose(g.low, np.percentile(X, 1, axis=0))
+    np.testing.assert_allclose(g.high, np.percentile(X, 99, axis=0))
+    counts = np.bincount(g.transform(X), minlength=24)
+    assert (counts > 0).all()
+
+
+def test_grid_refuses_bad_input():
+    with pytest.raises(ValueError, match="3 positive cell counts"):
+        ch6.GridFeatures((4, 3))
+    with pytest.raises(ValueError, match="high > low"):
+        ch6.GridFeatures(low=[0, 0, 0], high=[1, 0, 1])
+    with pytest.raises(ValueError, match="no range"):
+        ch6.GridFeatures()([0, 0, 0])
+    with pytest.raises(ValueError, match="3 finite numbers"):
+        ch6.GridFeatures(low=[0, 0, 0], high=[1, 1, 1])([0, np.nan, 0])
+
+
+# ---------------------------------------------------------------------------- k-means
+def test_kmeans_features_are_the_nearest_centre_and_repeat_exactly():
+    rng = np.random.default_rng(1)
+    X = np.concatenate([rng.normal(c, 0.01, size=(200, 3)) for c in ([0, 0, 0], [1, 1, 1])])
+    a = ch6.KMeansFeatures(2, random_state=0).fit(X)
+    b = ch6.KMeansFeatures(2, random_state=0).fit(X)
+    np.testing.assert_array_equal(a.centres, b.centres)
+    assert a([0.9, 1.1, 1.0]) != a([0.05, 0.0, -0.02])
+    assert a.n_features == 2
+    with pytest.raises(ValueError, match="fit the k-means"):
+        ch6.KMeansFeatures()([0, 0, 0])
+
+
+# ---------------------------------------------------------------------------- automaton
+def _automaton():
+    """Two states on 24 symbols: symbol 0 toggles the state, 1 stays; 2 is missing in state 1
+    (re-synchronises to delta[0, 2] = 0); 3 is missing everywhere (the unknown state)."""
+    delta = np.full((2, 24), -1)
+    delta[0, 0], delta[1, 0] = 1, 0
+    delta[:, 1] = [0, 1]
+    delta[0, 2] = 0
+    return automata.Automaton(2, tuple(f"u{i}" for i in range(24)), delta, 0)
+
+
+def test_automaton_features_follow_the_transitions_and_resynchronise():
+    f = ch6.AutomatonFeatures(_automaton(), _som_features())
+    assert f.n_features == 3                       # two states and the unknown one
+    seen = [f([x, 0, 0]) for x in (0, 1, 0, 0)]
+    assert seen == [1, 1, 0, 1]
+    assert f([2, 0, 0]) == 0                       # missing from 1: as if started at 2
+    assert f([3, 0, 0]) == 2                       # missing everywhere: unknown
+    f.reset()
+    assert f([1, 0, 0]) == 0
+
+
+def test_automaton_features_check_the_alphabet():
+    with pytest.raises(ValueError, match="reads 24 symbols, the map has 12"):
+        cb = np.zeros((12, 3))
+        ch6.AutomatonFeatures(_automaton(), SOMFeatures(SOM(4, 3).set_codebook(cb)))
+    with pytest.raises(TypeError, match="Automaton"):
+        ch6.AutomatonFeatures("q0", _som_features())
+
+
+def test_history_perception_reads_each_observation_once_and_restarts_on_reset():
+    from replica.agent import LocationRegions
+
+    p = ch6.HistoryPerception(ch6.AutomatonFeatures(_automaton(), _som_features()),
+                              LocationRegions())
+    assert p.n_states == 3 * 9
+    obs = lambda t, x: {"time": np.array(t), "torque": np.array([x, 0.0, 0.0]),
+                        "location": np.zeros(3)}
+    centre = LocationRegions()(np.zeros(3))
+    assert p(obs(0.7, 0)) == 1 * 9 + centre
+    assert p(obs(0.7, 0)) == 1 * 9 + centre       # the same observation, asked again
+    assert p(obs(1.9, 0)) == 0 * 9 + centre       # the next reading toggles back
+    p.reset()
+    assert p(obs(1.9, 0)) == 1 * 9 + centre       # a new trial starts from the initial state
+
+
+# ---------------------------------------------------------------------------- deep RL
+def test_deep_rl_wrapper_starts_the_trials_of_chapter_5_and_logs_them():
+    pytest.importorskip("gymnasium")
+    key = ch5._key("learn_square", 0)
+    env = ch6.DeepRLObservation(ch5._env("square", 2.0), key)
+    plain = ch5._env("square", 2.0)
+    for k in range(2):
+        obs, info = env.reset(seed=12345)           # the seed SB3 passes is not used
+        _, ref = plain.reset(seed=trial_streams(key, k)[0])
+        np.testing.assert_array_equal(info["start_offset"], ref["start_offset"])
+        assert info["start_yaw_deg"] == ref["start_yaw_deg"]
+        assert env.observation_space.contains(obs) and obs.shape == (9,)
+        done = info["success"]
+        while not done:
+            obs, r, term, trunc, info = env.step(0)
+            done = term or trunc
+    assert [r[0] for r in env.rows] == [0, 1]
+    assert pd.DataFrame(env.rows, columns=list(LOG_COLUMNS)).time.gt(0).all()
+
+
+# ---------------------------------------------------------------------------- the graph
+def test_tasks_read_the_chapter_5_runs_they_compare_with():
+    keys = {k: d for k, d, _ in ch6.tasks("full")}
+    assert keys[("ch6", "winner", "square")] == (("learn", "square"),)
+    assert keys[("seed", 2, "ch6", "grid", "cylinder")] == (("seed", 2, "som_data", "cylinder"),
+                                                           ("seed", 2, "som", "cylinder"))
+    assert keys[("seed", 1, "ch6", "automaton", "square")] == (("seed", 1, "som", "square"),)
+    conds = {k[-2] for k in keys}
+    assert conds == set(ch6.CONDITIONS if ch6.deep_rl_available() else ch6.TABULAR)
+
+
+def test_scale_and_arguments_are_checked():
+    with pytest.raises(ValueError, match="pegs"):
+        ch6.Scale(pegs=("peg",))
+    with pytest.raises(ValueError, match="positive"):
+        ch6.Scale(sq_trials=0)
+    with pytest.raises(ValueError, match="condition must be one of"):
+        ch6.learning_log("svm", "square", "smoke")
+    with pytest.raises(ValueError, match="unknown peg"):
+        ch6.learning_log("grid", "hexagon", "smoke")
+
+
+@pytest.fixture(scope="module")
+def smoke_graph(tmp_path_factory):
+    mp = pytest.MonkeyPatch()
+    mp.setenv("REPLICA_CACHE_DIR", str(tmp_path_factory.mktemp("ch6")))
+    try:
+        table = ch6.run_all("smoke", workers=1, progress=False)
+        yield table
+    finally:
+        mp.undo()
+
+
+def test_every_condition_runs_on_the_same_starts_and_repeats_exactly(smoke_graph, tmp_path,
+                                                                      monkeypatch):
+    sc = ch6.scale("smoke")
+    conds = ch6.CONDITIONS if ch6.deep_rl_available() else ch6.TABULAR
+    assert {f"ch6/{c}/square" for c in conds} <= set(smoke_graph.task)
+    logs = {c: ch6.learning_log(c, "square", "smoke") for c in conds}
+    for c, log in logs.items():
+        assert len(log) == sc.sq_trials, c
+        np.testing.assert_array_equal(log.start_dx, logs["winner"].start_dx, err_msg=c)
+    winner = ch5.learning_run("square", "smoke", 0, progress=False).log
+    pd.testing.assert_frame_equal(logs["winner"], winner.iloc[:sc.sq_trials])
+    # a second cache from scratch gives the same logs, trial for trial
+    first = os.environ["REPLICA_CACHE_DIR"]
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
+    again = {c: ch6.learning_log(c, "square", "smoke") for c in ("automaton", "kmeans")}
+    for c, log in again.items():
+        pd.testing.assert_frame_equal(log, logs[c], check_dtype=False)
+    assert first != str(tmp_path)
+
+
+def test_the_extracted_automaton_and_the_tables(smoke_graph):
+    e = ch6.extract_automaton("square", "smoke")
+    assert e.automaton.n_states >= 1 and e.n_cells >= 1
+    assert e.automaton.alphabet == tuple(f"u{i}" for i in range(24))
+    assert e.mse_train >= 0 and e.baseline_mse > 0
+    t = ch6.learning_table("smoke")
+    assert set(t.columns) == {"peg", "condition", "seed", "first_trial", "last_trial",
+                              "success"}
+    assert t.success.between(0, 100).all()
+    s = ch6.summary_table("smoke")
+    assert list(s.condition) == list(dict.fromkeys(t.condition))
+    a = ch6.automaton_table("smoke")
+    assert a.loc[0, "minimal states"] == e.automaton.n_states
