@@ -111,6 +111,17 @@ for r in summary.itertuples(index=False):
 summary.round(1)
 
 # %% [markdown]
+# Wall time on the machine that ran each run, with the simulated seconds it covers: a log of
+# the machine, not a result, so it is shown here and saved with no table. The physics is the
+# same for every condition; what differs is the learner's own cost per step.
+
+# %%
+walls = ch6.wall_times(mode).groupby(["peg", "condition"], sort=False)[
+    ["trials", "wall_s", "simulated_s"]].sum(min_count=1)
+walls["simulated s per wall s"] = walls.simulated_s / walls.wall_s
+walls.round(1)
+
+# %% [markdown]
 # ## The answers
 
 # %%

@@ -29,8 +29,10 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import json
 import math
 import os
+import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -47,6 +49,7 @@ from ..agent import (
     QLearner,
     RandomPolicy,
     SOMFeatures,
+    _checkpoint_files,
     run_trials,
     trial_streams,
 )
@@ -56,7 +59,7 @@ __all__ = ["Scale", "SCALES", "scale", "CONDITIONS", "TABULAR", "DEEP", "GRID_SH
            "GridFeatures", "KMeansFeatures", "AutomatonFeatures", "HistoryPerception",
            "DeepRLObservation", "record_sequences", "extract_automaton", "ExtractedAutomaton",
            "features_for", "learning_log", "tasks", "run_all", "learning_table",
-           "summary_table", "automaton_table", "deep_rl_available"]
+           "summary_table", "automaton_table", "wall_times", "deep_rl_available"]
 
 #: the conditions compared, in the order of the tables
 CONDITIONS = ("winner", "automaton", "grid", "kmeans", "dqn", "ppo")
@@ -569,11 +572,13 @@ def _learning_task(condition: str, peg: str, mode: str, seed: int) -> pd.DataFra
         path = folder / "log.csv"
         if path.is_file():
             return pd.read_csv(path)
+        t0 = time.perf_counter()
         log = _deep_run(condition, peg, n, mode, seed)
         folder.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(".tmp")
         log.to_csv(tmp, index=False)
         os.replace(tmp, path)
+        _add_wall(folder, time.perf_counter() - t0, n)
         return log
     features = features_for(condition, peg, mode, seed)
     regions = _regions(peg)
@@ -585,10 +590,46 @@ def _learning_task(condition: str, peg: str, mode: str, seed: int) -> pd.DataFra
         from ..agent import Perception
         perception = Perception(features, regions)
     learner = QLearner(perception.n_states, PEG_ACTIONS[peg], **ch5.LEARNER)
-    return run_trials(env, perception, LearningPolicy(learner), n,
-                      seed=ch5._key(f"learn_{peg}", seed), checkpoint_dir=folder,
-                      checkpoint_every=sc.checkpoint_every, progress=False,
-                      timeout_terminal=ch5.TIMEOUT_TERMINAL)
+    done = _checkpoint_files(folder) if folder.is_dir() else None
+    before = len(pd.read_csv(done / "log.csv")) if done is not None else 0
+    t0 = time.perf_counter()
+    log = run_trials(env, perception, LearningPolicy(learner), n,
+                     seed=ch5._key(f"learn_{peg}", seed), checkpoint_dir=folder,
+                     checkpoint_every=sc.checkpoint_every, progress=False,
+                     timeout_terminal=ch5.TIMEOUT_TERMINAL)
+    if len(log) > before:
+        _add_wall(folder, time.perf_counter() - t0, len(log) - before)
+    return log
+
+
+def _add_wall(folder: Path, seconds: float, trials: int) -> None:
+    """Add a computation's wall time to the run's ``wall.json`` (a log of the machine, not a
+    result: it is never part of the saved tables)."""
+    path = folder / "wall.json"
+    d = json.loads(path.read_text()) if path.is_file() else {"wall_s": 0.0, "trials": 0}
+    d["wall_s"] += float(seconds)
+    d["trials"] += int(trials)
+    path.write_text(json.dumps(d) + "\n")
+
+
+def wall_times(mode: str) -> pd.DataFrame:
+    """Wall seconds each computed run took on the machine that ran it, and the trials that
+    time covers (a resumed run sums its parts; a run read from another machine's cache has
+    none): ``peg``, ``condition``, ``seed``, ``trials``, ``wall_s``, ``simulated_s``. The
+    ``winner`` runs are chapter 5's (their time is in its task log)."""
+    sc = scale(mode)
+    rows = []
+    for peg in sc.pegs:
+        for cond in _conditions():
+            for s in range(sc.n_seeds):
+                log = learning_log(cond, peg, mode, s)
+                path = (_folder(mode) / f"{cond}_{peg}_{_run_tag(sc, mode, peg, cond)}_s{s}"
+                        / "wall.json")
+                d = json.loads(path.read_text()) if path.is_file() else {}
+                rows.append({"peg": peg, "condition": cond, "seed": s,
+                             "trials": d.get("trials", 0), "wall_s": d.get("wall_s", math.nan),
+                             "simulated_s": float(log["time"].sum())})
+    return pd.DataFrame(rows)
 
 
 def learning_log(condition: str, peg: str, mode: str, seed: int = 0) -> pd.DataFrame:
