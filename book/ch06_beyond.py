@@ -51,7 +51,9 @@ display(claims.assume(
     f"(Sect. 3.5.3), {ch6.SCALES['full'].elman_epochs} epochs, trained on two thirds of the "
     f"winner sequences of {ch6.SCALES['full'].record_trials} random trials and validated on "
     f"the rest; each hidden unit's [0, 1] is cut into {ch6.SCALES['full'].intervals} intervals "
-    "for the extraction. The learner's state is the automaton's state after the current "
+    "for the extraction, the count whose minimal automaton has about as many states as the "
+    "SOM has units (so the two tables are the same size; chosen from the automaton's size, "
+    "before any learning run). The learner's state is the automaton's state after the current "
     "reading, times the location region; a transition the automaton lacks re-synchronises as "
     "if the trial started there (else an extra unknown state).",
     "The uniform grid spans the 1st to 99th percentiles of the SOM's training torques on each "

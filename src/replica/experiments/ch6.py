@@ -92,7 +92,11 @@ class Scale:
     record_trials: int = 300        # random trials whose SOM winners train the Elman network
     elman_hidden: int = 2           # Sect. 3.5.3's networks have 2 hidden units
     elman_epochs: int = 150         # Sect. 3.5.3
-    intervals: int = 4              # partition of each hidden unit's [0, 1] (Sect. 3.3)
+    # the partition of each hidden unit's [0, 1] (Sect. 3.3): with 3 intervals the square's
+    # minimal automaton has 22 states (23 features with the unknown one), about the 24 units
+    # of the SOM it replaces, so the two tables are the same size; 2, 4, 5 and 6 intervals
+    # give 3, 35, 66 and 91 states (300 random trials of the quick mode's map)
+    intervals: int = 3
     n_clusters: int = N_UNITS
     block: int = 500                # trials per point of the learning curves
     checkpoint_every: int = 100
@@ -147,8 +151,16 @@ def _folder(mode: str) -> Path:
 
 
 def _run_tag(sc: Scale, mode: str, peg: str, condition: str) -> str:
-    return ch5._tag(peg, condition, _trials(sc, peg), _timeout(mode, peg),
-                    ch5._som_tag(ch5.scale(mode), peg), asdict(sc))
+    """What a cached file of ``condition`` (or ``"record"``, the recorded sequences) depends
+    on, beyond the code: the map, the timeout, and the scale's fields that it reads."""
+    base = (peg, condition, _timeout(mode, peg), ch5._som_tag(ch5.scale(mode), peg))
+    recording = (sc.record_trials,)
+    extraction = (*recording, sc.elman_hidden, sc.elman_epochs, sc.intervals)
+    own = {"record": recording, "automaton": extraction, "grid": (GRID_SHAPE,),
+           "kmeans": (sc.n_clusters,)}.get(condition, ())
+    if condition != "record":
+        own = (*own, _trials(sc, peg))
+    return ch5._tag(*base, *own)
 
 
 # ---------------------------------------------------------------------------- features
