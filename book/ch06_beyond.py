@@ -40,12 +40,14 @@ print(f"mode={mode} seed={seed}; pegs {', '.join(sc.pegs)}; {sc.n_seeds} seeds; 
 
 # %% tags=["remove-input"]
 display(claims.assume(
-    f"Trial budget: the cylinder learns for {ch6.SCALES['full'].cyl_trials} trials and the "
-    f"square for {ch6.SCALES['full'].sq_trials} in full mode, over "
-    f"{ch6.SCALES['full'].n_seeds} seeds (the thesis's learner has 4,000 and 8,000). Chapter "
-    "5's Markov-state control learns the square to 91% by trial 1,500, so a state that carries "
-    "the direction to the hole shows it within this budget; the thesis's counts for five "
-    "conditions, two pegs and three seeds would be about 5 million simulated seconds.",
+    f"Trial budget: the cylinder and the square learn for {ch6.SCALES['full'].cyl_trials} and "
+    f"{ch6.SCALES['full'].sq_trials} trials in full mode, over {ch6.SCALES['full'].n_seeds} "
+    "seeds (the thesis's learner has 4,000 and 8,000), about 0.75 million simulated seconds; "
+    "the thesis's counts for five conditions, two pegs and three seeds would be 4.5 million. "
+    "With a state made of the true octant and yaw sign, chapter 5's learner reaches 99% on "
+    "the square within 1,500 trials (its ablation), so this budget shows whether a state "
+    "carries that information, if not its final level. The deep learners' defaults are set "
+    "for far longer runs; they are not tuned here.",
     "The Elman network reads SOM winners only, as chapter 3's networks read percepts only: 24 "
     "one-hot inputs and outputs, 2 hidden units, learning rate 0.04 and momentum 0.7 "
     f"(Sect. 3.5.3), {ch6.SCALES['full'].elman_epochs} epochs, trained on two thirds of the "
@@ -89,6 +91,18 @@ print(f"{len(tasks)} tasks")
 autom = ch6.automaton_table(mode)
 replica.figures.save(autom, "ch6.1-automata")
 autom.round(3)
+
+# %% [markdown]
+# Before any learning: what each state tells about the correct action, on the recorded random
+# trials the network was not trained on. The information (bits, and its share of the target's
+# entropy) about the octant of the direction to the hole and, for the square, the sign of the
+# yaw error, from each feature alone and times the location region (as chapter 5's "Why it
+# learns" measures the SOM winner's).
+
+# %%
+info = ch6.information_table(mode)
+replica.figures.save(info, "ch6.1-information")
+info.pivot_table(index=["peg", "target", "source"], values="share", aggfunc="mean").round(3)
 
 # %% [markdown]
 # ## Learning curves

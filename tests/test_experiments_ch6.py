@@ -198,3 +198,52 @@ def test_the_extracted_automaton_and_the_tables(smoke_graph):
     assert list(s.condition) == list(dict.fromkeys(t.condition))
     a = ch6.automaton_table("smoke")
     assert a.loc[0, "minimal states"] == e.automaton.n_states
+
+
+def test_information_table_on_known_features(monkeypatch):
+    """A feature that reads the octant off Mx tells all of it, a constant tells nothing; only
+    the validation trials' readings in contact count."""
+    from replica.agent import offset_octant
+
+    rng = np.random.default_rng(0)
+    n_trials, per = 30, 6
+    ang = rng.uniform(0, 2 * np.pi, n_trials * per)
+    df = pd.DataFrame({"trial": np.repeat(np.arange(n_trials), per),
+                       "dx": 0.002 * np.cos(ang), "dy": 0.002 * np.sin(ang),
+                       "yaw_error": rng.uniform(-8, 8, n_trials * per),
+                       "Fz": np.where(rng.random(n_trials * per) < 0.8, -2.0, 0.0),
+                       "loc_x": 0.0, "loc_y": 0.0, "loc_yaw": 0.0})
+    octant = offset_octant(df.dx, df.dy)
+    df["Mx"], df["My"], df["Mz"] = octant.astype(float), np.sign(df.yaw_error), 0.0
+
+    class Reads:
+        n_features = 8
+
+        def __init__(self, column):
+            self.column = column
+
+        def reset(self):
+            pass
+
+        def __call__(self, x):
+            return 0 if self.column is None else int(x[self.column])
+
+    feats = {"winner": Reads(0), "automaton": Reads(1), "grid": Reads(None),
+             "kmeans": Reads(None)}
+    monkeypatch.setattr(ch6, "recorded_samples", lambda peg, mode, seed: df)
+    monkeypatch.setattr(ch6, "features_for", lambda cond, peg, mode, seed: feats[cond])
+    t = ch6.information_table("smoke").set_index(["target", "source"])
+    valid = df.trial >= 20
+    assert t.loc[("octant", "winner"), "n"] == int((valid & (df.Fz < -0.4)).sum())
+    assert t.loc[("octant", "winner"), "share"] == pytest.approx(1.0)
+    assert t.loc[("yaw_sign", "automaton"), "share"] == pytest.approx(1.0)
+    assert t.loc[("octant", "grid"), "I"] == pytest.approx(0.0)
+    assert t.loc[("yaw_sign", "kmeans x region"), "I"] == pytest.approx(0.0)
+    assert (t["I"] <= t["H"] + 1e-12).all() and (t["I"] >= -1e-12).all()
+
+
+def test_library_seeds_differ_between_seeds_and_names():
+    seeds = {ch6._int_seed(n, s) for n in ("ch6_dqn_square", "ch6_kmeans_square")
+             for s in range(3)}
+    assert len(seeds) == 6
+    assert ch6._int_seed("ch6_dqn_square", 1) == ch6._int_seed("ch6_dqn_square", 1)

@@ -47,7 +47,6 @@ from ..agent import (
     LearningPolicy,
     LocationRegions,
     QLearner,
-    RandomPolicy,
     SOMFeatures,
     _checkpoint_files,
     run_trials,
@@ -59,7 +58,8 @@ __all__ = ["Scale", "SCALES", "scale", "CONDITIONS", "TABULAR", "DEEP", "GRID_SH
            "GridFeatures", "KMeansFeatures", "AutomatonFeatures", "HistoryPerception",
            "DeepRLObservation", "record_sequences", "extract_automaton", "ExtractedAutomaton",
            "features_for", "learning_log", "tasks", "run_all", "learning_table",
-           "summary_table", "automaton_table", "wall_times", "deep_rl_available"]
+           "summary_table", "automaton_table", "information_table", "recorded_samples",
+           "wall_times", "projection", "deep_rl_available"]
 
 #: the conditions compared, in the order of the tables
 CONDITIONS = ("winner", "automaton", "grid", "kmeans", "dqn", "ppo")
@@ -78,16 +78,18 @@ TRAIN_SHARE = 2 / 3
 class Scale:
     """What one mode runs.
 
-    The full mode runs the cylinder for 1,500 trials and the square for 2,000, over 3 seeds
-    (the thesis's learner gets 4,000 and 8,000): chapter 5's Markov-state control learns the
-    square to 91% by trial 1,500, so a state that carries the direction to the hole shows it
-    within this budget, and five conditions x two pegs x three seeds at the thesis's counts
-    would be about 5 million simulated seconds (days on two cores). Timeouts are chapter 5's
-    (20 s and 30 s)."""
+    The full mode runs the cylinder and the square for 1,000 trials each, over 3 seeds, with
+    chapter 5's timeouts (20 s and 30 s); the thesis's learner has 4,000 and 8,000. Five
+    conditions x two pegs x three seeds at the thesis's counts would be about 4.5 million
+    simulated seconds (some 17 hours on two cores); these counts are about 0.75 million
+    (:func:`projection`). With a state made of the true octant and yaw sign, chapter 5's
+    learner reaches 99% on the square within 1,500 trials (its ablation in "Why it learns"),
+    so 1,000 trials show whether a state carries that information, if not its final level. The
+    deep learners' defaults are set for far longer runs; they are not tuned here."""
 
     pegs: tuple = ("cylinder", "square")
-    cyl_trials: int = 1500
-    sq_trials: int = 2000
+    cyl_trials: int = 1000
+    sq_trials: int = 1000
     n_seeds: int = 3
     record_trials: int = 300        # random trials whose SOM winners train the Elman network
     elman_hidden: int = 2           # Sect. 3.5.3's networks have 2 hidden units
@@ -98,7 +100,7 @@ class Scale:
     # give 3, 35, 66 and 91 states (300 random trials of the quick mode's map)
     intervals: int = 3
     n_clusters: int = N_UNITS
-    block: int = 500                # trials per point of the learning curves
+    block: int = 250                # trials per point of the learning curves
     checkpoint_every: int = 100
 
     def __post_init__(self):
@@ -161,6 +163,12 @@ def _run_tag(sc: Scale, mode: str, peg: str, condition: str) -> str:
     if condition != "record":
         own = (*own, _trials(sc, peg))
     return ch5._tag(*base, *own)
+
+
+def _int_seed(name: str, seed: int) -> int:
+    """One 32-bit seed from a run's stream (``seed`` and ``name``), for libraries that take an
+    integer (scikit-learn, Stable-Baselines3)."""
+    return int(np.random.SeedSequence(ch5._key(name, seed)).generate_state(1)[0])
 
 
 # ---------------------------------------------------------------------------- features
@@ -363,57 +371,45 @@ def _regions(peg: str) -> LocationRegions:
     return LocationRegions(n_angle_segments=1 if peg == "cylinder" else 3)
 
 
-class _Recorder:
-    """Perception of random trials that keeps each trial's SOM winners."""
-
-    n_states = 1
-
-    def __init__(self, winner):
-        self.winner = winner
-        self.trials: list[list[int]] = []
-        self._last = None
-
-    def start(self):
-        self.trials.append([])
-        self._last = None
-
-    def __call__(self, obs):
-        t = float(obs["time"])
-        if self._last != t:
-            self._last = t
-            self.trials[-1].append(self.winner(obs["torque"]))
-        return 0
-
-    def reset(self):
-        self.start()
-
-    def settings(self):
-        return {"kind": "recorder"}
-
-
 def _record_task(peg: str, mode: str, seed: int) -> Path:
     sc = scale(mode)
-    path = _folder(mode) / f"sequences_{peg}_{_run_tag(sc, mode, peg, 'record')}_s{seed}.npz"
+    path = _folder(mode) / f"samples_{peg}_{_run_tag(sc, mode, peg, 'record')}_s{seed}.csv"
     if path.is_file():
         return path
-    rec = _Recorder(_winner(peg, mode, seed))
-    env = _ResettingEnv(ch5._env(peg, _timeout(mode, peg)), rec)
-    run_trials(env, rec, RandomPolicy(PEG_ACTIONS[peg]), sc.record_trials,
-               seed=ch5._key(f"ch6_record_{peg}", seed), progress=False)
-    lengths = np.array([len(s) for s in rec.trials], dtype=np.int64)
+    from .ch5_diagnostics import sensing_samples
+
+    df = sensing_samples(ch5._env(peg, _timeout(mode, peg)), sc.record_trials,
+                         seed=ch5._key(f"ch6_record_{peg}", seed))
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez(tmp, symbols=np.concatenate(rec.trials).astype(np.int64), lengths=lengths)
+    tmp = path.with_suffix(".tmp.csv")
+    df.to_csv(tmp, index=False)
     os.replace(tmp, path)
     return path
 
 
+def recorded_samples(peg: str, mode: str, seed: int = 0) -> pd.DataFrame:
+    """Every perception of ``record_trials`` random trials of ``peg`` with chapter 5's timeout
+    (:func:`replica.experiments.ch5_diagnostics.sensing_samples`: the filtered torques, the
+    location estimate and the true pose, one row per reading, in trial order)."""
+    return pd.read_csv(_record_task(peg, mode, seed))
+
+
+def _split(samples: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """The recorded trials that train the Elman network and those that validate it."""
+    trials = np.unique(samples["trial"])
+    n_train = max(1, int(round(len(trials) * TRAIN_SHARE)))
+    valid = trials[n_train:] if len(trials) > n_train else trials[:1]
+    return trials[:n_train], valid
+
+
 def record_sequences(peg: str, mode: str, seed: int = 0) -> list[np.ndarray]:
-    """The SOM winners of each reading of ``record_trials`` random trials of ``peg`` (its own
-    map of ``seed``; chapter 5's timeouts), one array per trial."""
-    with np.load(_record_task(peg, mode, seed)) as z:
-        symbols, lengths = z["symbols"], z["lengths"]
-    return [a for a in np.split(symbols, np.cumsum(lengths)[:-1]) if len(a)]
+    """The SOM winners (the map of ``peg`` and ``seed``) of each recorded trial's readings,
+    one array per trial (:func:`recorded_samples`)."""
+    df = recorded_samples(peg, mode, seed)
+    w = _winner(peg, mode, seed)
+    units = np.array([w(x) for x in df[["Mx", "My", "Mz"]].to_numpy()], dtype=np.int64)
+    return [units[df["trial"].to_numpy() == t].astype(np.int64)
+            for t in np.unique(df["trial"])]
 
 
 @dataclass
@@ -443,7 +439,7 @@ def extract_automaton(peg: str, mode: str, seed: int = 0) -> ExtractedAutomaton:
     if len(seqs) < 2:
         raise ValueError(f"need at least 2 recorded sequences, got {len(seqs)}")
     n_train = max(1, int(round(len(seqs) * TRAIN_SHARE)))
-    train, valid = seqs[:n_train], seqs[n_train:] or seqs[:1]
+    train, valid = seqs[:n_train], seqs[n_train:] or seqs[:1]    # as _split
     rng = np.random.default_rng(ch5._key(f"ch6_elman_{peg}", seed))
     net = elman.ElmanNetwork(N_UNITS, n_hidden=sc.elman_hidden, learning_rate=0.04,
                              momentum=0.7, n_epochs=sc.elman_epochs, random_state=rng)
@@ -475,7 +471,59 @@ def features_for(condition: str, peg: str, mode: str, seed: int = 0):
     if condition == "grid":
         return GridFeatures().fit(X)
     return KMeansFeatures(scale(mode).n_clusters,
-                          random_state=ch5._key(f"ch6_kmeans_{peg}", seed)[1]).fit(X)
+                          random_state=_int_seed(f"ch6_kmeans_{peg}", seed)).fit(X)
+
+
+def information_table(mode: str) -> pd.DataFrame:
+    """What each tabular condition's state tells about the correct action, before any
+    learning: on the recorded random trials that did not train the Elman network, the
+    information (plug-in, bits) of each feature, alone and times the location region, about
+    the octant of the direction to the hole and, for pegs that are not round, the sign of the
+    yaw error (readings with ``|yaw error| > 1`` degree), among the readings in contact (as
+    :func:`replica.experiments.ch5_diagnostics.state_information`). The automaton reads each
+    trial from its start. Columns ``peg``, ``seed``, ``target``, ``source``, ``n``, ``H``,
+    ``I`` and ``share`` (``I / H``). Plug-in estimates grow with the number of values a source
+    takes; the four features take 22-24 each, so they compare on equal terms."""
+    from ..agent import offset_octant
+    from .ch5_diagnostics import CONTACT_FZ, conditional_entropy_bits, entropy_bits
+
+    sc = scale(mode)
+    rows = []
+    for peg in sc.pegs:
+        regions = _regions(peg)
+        for s in range(sc.n_seeds):
+            df = recorded_samples(peg, mode, s)
+            _, valid = _split(df)
+            X = df[["Mx", "My", "Mz"]].to_numpy()
+            trial = df["trial"].to_numpy()
+            values = {}
+            for cond in TABULAR:
+                f = features_for(cond, peg, mode, s)
+                out = np.empty(len(df), dtype=np.int64)
+                for t in np.unique(trial):
+                    if cond == "automaton":
+                        f.reset()
+                    for i in np.flatnonzero(trial == t):
+                        out[i] = f(X[i])
+                values[cond] = out
+            reg = np.array([regions(v) for v in df[["loc_x", "loc_y", "loc_yaw"]].to_numpy()])
+            keep = np.isin(trial, valid) & (df["Fz"].to_numpy() < CONTACT_FZ)
+            yaw = df["yaw_error"].to_numpy()
+            targets = [("octant", offset_octant(df["dx"], df["dy"]), keep)]
+            if peg != "cylinder":
+                targets.append(("yaw_sign", np.sign(yaw), keep & (np.abs(yaw) > 1.0)))
+            for target, y, m in targets:
+                if m.sum() < 10 or len(np.unique(y[m])) < 2:
+                    continue
+                h = entropy_bits(y[m])
+                for cond in TABULAR:
+                    for src, g in ((cond, values[cond]),
+                                   (f"{cond} x region", values[cond] * 1000 + reg)):
+                        i = h - conditional_entropy_bits(y[m], g[m])
+                        rows.append({"peg": peg, "seed": s, "target": target, "source": src,
+                                     "n": int(m.sum()), "H": h, "I": i, "share": i / h})
+    return pd.DataFrame(rows, columns=["peg", "seed", "target", "source", "n", "H", "I",
+                                       "share"])
 
 
 # ---------------------------------------------------------------------------- deep RL
@@ -560,7 +608,7 @@ def _deep_run(condition: str, peg: str, n: int, mode: str, seed: int) -> pd.Data
     # an upper bound of the steps of n trials: DQN's exploration schedule is a fraction of it
     budget = int(n * (math.ceil(timeout * steps_per_s) + 2))
     algo = {"dqn": DQN, "ppo": PPO}[condition]
-    model = algo("MlpPolicy", env, seed=int(ch5._key(f"ch6_{condition}_{peg}", seed)[1]),
+    model = algo("MlpPolicy", env, seed=_int_seed(f"ch6_{condition}_{peg}", seed),
                  device="cpu", verbose=0)
     model.learn(total_timesteps=budget, callback=StopTrainingOnMaxEpisodes(n, verbose=0))
     rows = env.rows[:n]
@@ -684,6 +732,23 @@ def tasks(mode: str) -> list[tuple]:
                 out.append((_seeded(s, "ch6", cond, peg), deps,
                             1.0 if cond == "winner" else cost))
     return out
+
+
+def projection(mode: str, speed: float = 36.0, workers: int = 2) -> dict:
+    """A rough plan of this module's runs in ``mode`` (beyond the chapter 5 tasks they read):
+    simulated seconds per condition from the task costs of :func:`tasks` (failed trials at
+    their timeout, the recordings at theirs) and the wall time at ``speed`` times real time
+    per worker with ``workers`` workers."""
+    sc = scale(mode)
+    by_cond: dict[str, float] = {}
+    for key, _, cost in tasks(mode):
+        cond = key[-2]
+        if cond != "winner":
+            by_cond[cond] = by_cond.get(cond, 0.0) + cost
+    by_cond["record"] = sum(sc.record_trials * _timeout(mode, p) * 0.95
+                            for p in sc.pegs) * sc.n_seeds
+    total = sum(by_cond.values())
+    return {"sim_s": by_cond, "total_sim_s": total, "wall_s": total / speed / workers}
 
 
 def run_task(key, mode: str, seed: int) -> None:
