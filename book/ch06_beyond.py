@@ -40,8 +40,8 @@ print(f"mode={mode} seed={seed}; pegs {', '.join(sc.pegs)}; {sc.n_seeds} seeds; 
 
 # %% tags=["remove-input"]
 display(claims.assume(
-    f"Trial budget: the cylinder and the square learn for {ch6.SCALES['full'].cyl_trials} and "
-    f"{ch6.SCALES['full'].sq_trials} trials in full mode, over {ch6.SCALES['full'].n_seeds} "
+    f"Trial budget: the cylinder learns for {ch6.SCALES['full'].cyl_trials:,} trials and the "
+    f"square for {ch6.SCALES['full'].sq_trials:,} in full mode, over {ch6.SCALES['full'].n_seeds} "
     "seeds (the thesis's learner has 4,000 and 8,000), about 0.75 million simulated seconds; "
     "the thesis's counts for five conditions, two pegs and three seeds would be 4.5 million. "
     "With a state made of the true octant and yaw sign, chapter 5's learner reaches 99% on "

@@ -179,7 +179,8 @@ def test_every_condition_runs_on_the_same_starts_and_repeats_exactly(smoke_graph
     # a second cache from scratch gives the same logs, trial for trial
     first = os.environ["REPLICA_CACHE_DIR"]
     monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
-    again = {c: ch6.learning_log(c, "square", "smoke") for c in ("automaton", "kmeans")}
+    again = {c: ch6.learning_log(c, "square", "smoke")
+             for c in ("automaton", "kmeans", *(("dqn",) if "dqn" in logs else ()))}
     for c, log in again.items():
         pd.testing.assert_frame_equal(log, logs[c], check_dtype=False)
     assert first != str(tmp_path)
@@ -247,3 +248,15 @@ def test_library_seeds_differ_between_seeds_and_names():
              for s in range(3)}
     assert len(seeds) == 6
     assert ch6._int_seed("ch6_dqn_square", 1) == ch6._int_seed("ch6_dqn_square", 1)
+
+
+def test_a_local_cluster_gives_the_serial_runs_results(smoke_graph, tmp_path, monkeypatch):
+    """The graph on two worker processes writes the same logs as in this process (k-means, for
+    one, must not depend on the process's thread count)."""
+    conds = ch6.CONDITIONS if ch6.deep_rl_available() else ch6.TABULAR
+    serial = {c: ch6.learning_log(c, "square", "smoke") for c in conds}
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
+    ch6.run_all("smoke", workers=2, progress=False)
+    for c in conds:
+        pd.testing.assert_frame_equal(ch6.learning_log(c, "square", "smoke"), serial[c],
+                                      check_dtype=False, obj=c)
