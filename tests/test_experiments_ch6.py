@@ -260,3 +260,26 @@ def test_a_local_cluster_gives_the_serial_runs_results(smoke_graph, tmp_path, mo
     for c in conds:
         pd.testing.assert_frame_equal(ch6.learning_log(c, "square", "smoke"), serial[c],
                                       check_dtype=False, obj=c)
+
+
+def test_the_cache_key_follows_the_cached_code_only(tmp_path, monkeypatch):
+    import importlib
+    import sys
+
+    def key(source):
+        (tmp_path / "keyed_mod.py").write_text(source)
+        sys.modules.pop("keyed_mod", None)
+        importlib.invalidate_caches()
+        importlib.import_module("keyed_mod")
+        return ch5._named_code_key("keyed_mod", ("A", "f"))
+
+    monkeypatch.syspath_prepend(str(tmp_path))
+    base = key("A = 1\n\ndef f(x):\n    return x + A\n\ndef table():\n    return 1\n")
+    assert key('A = 1\n\ndef f(x):\n    """Doc."""\n    return x + A  # note\n\n'
+               "def table():\n    return 1\n") == base
+    assert key("A = 1\n\ndef f(x):\n    return x + A\n\ndef table():\n    return 2\n") == base
+    assert key("A = 2\n\ndef f(x):\n    return x + A\n\ndef table():\n    return 1\n") != base
+    assert key("A = 1\n\ndef f(x):\n    return x - A\n\ndef table():\n    return 1\n") != base
+    with pytest.raises(RuntimeError, match=r"cached code not found in keyed_mod: \['f'\]"):
+        key("A = 1\n")
+    assert set(ch6._CACHED_CODE) <= set(dir(ch6))

@@ -188,6 +188,29 @@ def _without_docstrings(tree: ast.AST) -> ast.AST:
     return tree
 
 
+def _named_code_key(module_name: str, names) -> str:
+    """A short hash of the top-level functions, classes and assignments called ``names`` in a
+    module (in that order), without docstrings and comments: the key of the code a module's
+    cached results depend on, when the module also holds code they do not depend on."""
+    import inspect
+    import sys
+    tree = ast.parse(inspect.getsource(sys.modules[module_name]))
+    wanted = {}
+    for node in tree.body:
+        found = ([node.name] if isinstance(node, ast.FunctionDef | ast.ClassDef)
+                 else [t.id for t in getattr(node, "targets", []) if isinstance(t, ast.Name)])
+        for name in found:
+            if name in names:
+                wanted[name] = node
+    missing = set(names) - set(wanted)
+    if missing:
+        raise RuntimeError(f"cached code not found in {module_name}: {sorted(missing)}")
+    h = hashlib.sha256()
+    for name in names:
+        h.update(ast.dump(_without_docstrings(wanted[name])).encode())
+    return h.hexdigest()[:8]
+
+
 @functools.lru_cache(maxsize=1)
 def _source_hash() -> str:
     """A key of the code the cached results depend on: the learner, the SOM and the simulated

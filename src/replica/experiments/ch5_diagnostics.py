@@ -831,27 +831,8 @@ _CACHED_CODE = ("sensing_samples", "_peg_contact_positions", "oracle_policy", "O
 @functools.lru_cache(maxsize=1)
 def _computation_key() -> str:
     """A short hash of the code in :data:`_CACHED_CODE`, without docstrings and comments."""
-    import ast
-    import hashlib
-    import inspect
-    import sys
-    module = sys.modules[__name__]
-    tree = ast.parse(inspect.getsource(module))
-    wanted = {}
-    for node in tree.body:
-        names = ([node.name] if isinstance(node, ast.FunctionDef | ast.ClassDef)
-                 else [t.id for t in getattr(node, "targets", []) if isinstance(t, ast.Name)])
-        for name in names:
-            if name in _CACHED_CODE:
-                wanted[name] = node
-    missing = set(_CACHED_CODE) - set(wanted)
-    if missing:
-        raise RuntimeError(f"cached diagnostics code not found: {sorted(missing)}")
-    from .ch5 import _without_docstrings
-    h = hashlib.sha256()
-    for name in _CACHED_CODE:
-        h.update(ast.dump(_without_docstrings(wanted[name])).encode())
-    return h.hexdigest()[:8]
+    from .ch5 import _named_code_key
+    return _named_code_key(__name__, _CACHED_CODE)
 
 
 def tasks(mode: str) -> list[tuple]:

@@ -136,13 +136,25 @@ def _timeout(mode: str, peg: str) -> float:
 
 
 # ---------------------------------------------------------------------------- cache
+#: the code of this module that cached results depend on (the tables and figures read them)
+_CACHED_CODE = ("TRAIN_SHARE", "GRID_SHAPE", "Scale", "SCALES", "_trials", "_timeout",
+                "_run_tag", "_int_seed", "GridFeatures", "KMeansFeatures", "AutomatonFeatures",
+                "HistoryPerception", "_ResettingEnv", "_winner", "_regions", "_record_task",
+                "record_sequences", "extract_automaton", "features_for", "OBS_UNITS",
+                "DeepRLObservation", "_deep_run", "_learning_task")
+
+
 @functools.lru_cache(maxsize=1)
 def _code_hash() -> str:
-    """A key of the code this module's results depend on: this module, the Elman network and
-    the automata (without docstrings and comments), and chapter 5's (its source hash)."""
+    """A key of the code the cached results depend on: :data:`_CACHED_CODE`, the Elman
+    network and the automata (without docstrings and comments), chapter 5's learner and cell
+    (its source hash) and the diagnostics' sensing samples (their key)."""
+    from .ch5_diagnostics import _computation_key
+
     here = Path(__file__).resolve()
-    h = hashlib.sha256(ch5._source_hash().encode())
-    for f in (here, here.parents[1] / "elman.py", here.parents[1] / "automata.py"):
+    h = hashlib.sha256(f"{ch5._source_hash()} {_computation_key()}".encode())
+    h.update(ch5._named_code_key(__name__, _CACHED_CODE).encode())
+    for f in (here.parents[1] / "elman.py", here.parents[1] / "automata.py"):
         h.update(f.name.encode())
         h.update(ch5._code_key(f))
     return h.hexdigest()[:8]
