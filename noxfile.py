@@ -37,8 +37,9 @@ def reproduce(session):
 
     Arguments after ``--``: an optional mode (smoke, quick, full; default full) and chapters
     (ch03 ...; default all). Full runs write figures/, figures/claims.csv, REPRODUCTION.md.
+    The beyond-the-thesis chapter's deep learners need the ``rl`` extra.
     """
-    session.install("-e", ".[book]")
+    session.install("-e", ".[book,rl]")
     session.run("python", "-m", "replica.reproduce", *session.posargs,
                 env={"REPLICA_PROJECT_ROOT": os.getcwd()})
 

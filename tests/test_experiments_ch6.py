@@ -9,7 +9,7 @@ import pytest
 
 from replica import automata
 from replica.agent import LOG_COLUMNS, SOMFeatures, trial_streams
-from replica.experiments import ch5, ch6
+from replica.experiments import ch5, ch6, ch6_deep
 from replica.som import SOM
 
 
@@ -116,7 +116,7 @@ def test_history_perception_reads_each_observation_once_and_restarts_on_reset():
 def test_deep_rl_wrapper_starts_the_trials_of_chapter_5_and_logs_them():
     pytest.importorskip("gymnasium")
     key = ch5._key("learn_square", 0)
-    env = ch6.DeepRLObservation(ch5._env("square", 2.0), key)
+    env = ch6_deep.DeepRLObservation(ch5._env("square", 2.0), key)
     plain = ch5._env("square", 2.0)
     for k in range(2):
         obs, info = env.reset(seed=12345)           # the seed SB3 passes is not used
@@ -140,7 +140,7 @@ def test_tasks_read_the_chapter_5_runs_they_compare_with():
                                                            ("seed", 2, "som", "cylinder"))
     assert keys[("seed", 1, "ch6", "automaton", "square")] == (("seed", 1, "som", "square"),)
     conds = {k[-2] for k in keys}
-    assert conds == set(ch6.CONDITIONS if ch6.deep_rl_available() else ch6.TABULAR)
+    assert conds == set(ch6.CONDITIONS)
 
 
 def test_scale_and_arguments_are_checked():
@@ -168,7 +168,7 @@ def smoke_graph(tmp_path_factory):
 def test_every_condition_runs_on_the_same_starts_and_repeats_exactly(smoke_graph, tmp_path,
                                                                       monkeypatch):
     sc = ch6.scale("smoke")
-    conds = ch6.CONDITIONS if ch6.deep_rl_available() else ch6.TABULAR
+    conds = ch6.CONDITIONS
     assert {f"ch6/{c}/square" for c in conds} <= set(smoke_graph.task)
     logs = {c: ch6.learning_log(c, "square", "smoke") for c in conds}
     for c, log in logs.items():
@@ -180,7 +180,7 @@ def test_every_condition_runs_on_the_same_starts_and_repeats_exactly(smoke_graph
     first = os.environ["REPLICA_CACHE_DIR"]
     monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
     again = {c: ch6.learning_log(c, "square", "smoke")
-             for c in ("automaton", "kmeans", *(("dqn",) if "dqn" in logs else ()))}
+             for c in ("automaton", "kmeans", "dqn")}
     for c, log in again.items():
         pd.testing.assert_frame_equal(log, logs[c], check_dtype=False)
     assert first != str(tmp_path)
@@ -253,7 +253,7 @@ def test_library_seeds_differ_between_seeds_and_names():
 def test_a_local_cluster_gives_the_serial_runs_results(smoke_graph, tmp_path, monkeypatch):
     """The graph on two worker processes writes the same logs as in this process (k-means, for
     one, must not depend on the process's thread count)."""
-    conds = ch6.CONDITIONS if ch6.deep_rl_available() else ch6.TABULAR
+    conds = ch6.CONDITIONS
     serial = {c: ch6.learning_log(c, "square", "smoke") for c in conds}
     monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
     ch6.run_all("smoke", workers=2, progress=False)
@@ -283,3 +283,11 @@ def test_the_cache_key_follows_the_cached_code_only(tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match=r"cached code not found in keyed_mod: \['f'\]"):
         key("A = 1\n")
     assert set(ch6._CACHED_CODE) <= set(dir(ch6))
+
+
+def test_the_deep_learners_say_what_is_missing(monkeypatch):
+    monkeypatch.setattr(ch6_deep, "deep_rl_available", lambda: False)
+    with pytest.raises(ImportError, match=r"pip install -e '\.\[rl\]'"):
+        ch6_deep.deep_run("dqn", ch5._env("square", 2.0), 1, [0], 0)
+    with pytest.raises(ValueError, match="'dqn' or 'ppo'"):
+        ch6_deep.deep_run("a2c", None, 1, [0], 0)

@@ -41,7 +41,6 @@ import pandas as pd
 
 from .. import automata, elman
 from ..agent import (
-    LOG_COLUMNS,
     N_UNITS,
     PEG_ACTIONS,
     LearningPolicy,
@@ -50,9 +49,17 @@ from ..agent import (
     SOMFeatures,
     _checkpoint_files,
     run_trials,
-    trial_streams,
 )
 from . import ch5, pick_scale
+from .ch6_deep import DeepRLObservation, deep_rl_available, deep_run
+from .ch6_features import (
+    GRID_SHAPE,
+    AutomatonFeatures,
+    GridFeatures,
+    HistoryPerception,
+    KMeansFeatures,
+    ResettingEnv,
+)
 
 __all__ = ["Scale", "SCALES", "scale", "CONDITIONS", "TABULAR", "DEEP", "GRID_SHAPE",
            "GridFeatures", "KMeansFeatures", "AutomatonFeatures", "HistoryPerception",
@@ -67,9 +74,6 @@ CONDITIONS = ("winner", "automaton", "grid", "kmeans", "dqn", "ppo")
 TABULAR = ("winner", "automaton", "grid", "kmeans")
 #: those learnt by Stable-Baselines3
 DEEP = ("dqn", "ppo")
-#: cells of the uniform torque grid per channel (Mx, My, Mz): 4 x 3 x 2 = 24, the SOM's units;
-#: Mz, the smallest and least informative channel of chapter 5's diagnostics, gets the fewest
-GRID_SHAPE = (4, 3, 2)
 #: the recorded sequences the Elman network is trained on; the rest validate it
 TRAIN_SHARE = 2 / 3
 
@@ -137,24 +141,24 @@ def _timeout(mode: str, peg: str) -> float:
 
 # ---------------------------------------------------------------------------- cache
 #: the code of this module that cached results depend on (the tables and figures read them)
-_CACHED_CODE = ("TRAIN_SHARE", "GRID_SHAPE", "Scale", "SCALES", "_trials", "_timeout",
-                "_run_tag", "_int_seed", "GridFeatures", "KMeansFeatures", "AutomatonFeatures",
-                "HistoryPerception", "_ResettingEnv", "_winner", "_regions", "_record_task",
-                "record_sequences", "extract_automaton", "features_for", "OBS_UNITS",
-                "DeepRLObservation", "_deep_run", "_learning_task")
+_CACHED_CODE = ("TRAIN_SHARE", "Scale", "SCALES", "_trials", "_timeout", "_run_tag",
+                "_int_seed", "_winner", "_regions", "_record_task", "record_sequences",
+                "extract_automaton", "features_for", "_learning_task")
 
 
 @functools.lru_cache(maxsize=1)
 def _code_hash() -> str:
-    """A key of the code the cached results depend on: :data:`_CACHED_CODE`, the Elman
-    network and the automata (without docstrings and comments), chapter 5's learner and cell
-    (its source hash) and the diagnostics' sensing samples (their key)."""
+    """A key of the code the cached results depend on: :data:`_CACHED_CODE`, the states and
+    the deep learners (:mod:`.ch6_features`, :mod:`.ch6_deep`), the Elman network and the
+    automata (without docstrings and comments), chapter 5's learner and cell (its source
+    hash) and the diagnostics' sensing samples (their key)."""
     from .ch5_diagnostics import _computation_key
 
     here = Path(__file__).resolve()
     h = hashlib.sha256(f"{ch5._source_hash()} {_computation_key()}".encode())
     h.update(ch5._named_code_key(__name__, _CACHED_CODE).encode())
-    for f in (here.parents[1] / "elman.py", here.parents[1] / "automata.py"):
+    for f in (here.parent / "ch6_features.py", here.parent / "ch6_deep.py",
+              here.parents[1] / "elman.py", here.parents[1] / "automata.py"):
         h.update(f.name.encode())
         h.update(ch5._code_key(f))
     return h.hexdigest()[:8]
@@ -181,196 +185,6 @@ def _int_seed(name: str, seed: int) -> int:
     """One 32-bit seed from a run's stream (``seed`` and ``name``), for libraries that take an
     integer (scikit-learn, Stable-Baselines3)."""
     return int(np.random.SeedSequence(ch5._key(name, seed)).generate_state(1)[0])
-
-
-# ---------------------------------------------------------------------------- features
-class GridFeatures:
-    """A uniform grid over the torques ``(Mx, My, Mz)``: ``shape[c]`` equal cells per channel
-    between ``low[c]`` and ``high[c]``, the outer cells open-ended; feature
-    ``(i_x * shape[1] + i_y) * shape[2] + i_z``.
-
-    :meth:`fit` takes the range from the 1st and 99th percentiles of training torques."""
-
-    def __init__(self, shape=GRID_SHAPE, low=None, high=None):
-        shape = tuple(int(n) for n in shape)
-        if len(shape) != 3 or min(shape) < 1:
-            raise ValueError(f"shape must be 3 positive cell counts, got {shape!r}")
-        self.shape = shape
-        self.low = None if low is None else np.asarray(low, dtype=float)
-        self.high = None if high is None else np.asarray(high, dtype=float)
-        if self.low is not None:
-            self._check_range()
-
-    def _check_range(self):
-        if (self.low.shape != (3,) or self.high.shape != (3,)
-                or not np.all(np.isfinite(self.low)) or not np.all(self.high > self.low)):
-            raise ValueError(f"low and high must be 3 finite numbers with high > low, got "
-                             f"{self.low!r} and {self.high!r}")
-
-    def fit(self, X) -> GridFeatures:
-        X = np.asarray(X, dtype=float)
-        if X.ndim != 2 or X.shape[1] != 3 or len(X) < 2 or not np.all(np.isfinite(X)):
-            raise ValueError(f"X must be finite torques of shape (n >= 2, 3), got {X.shape}")
-        self.low, self.high = np.percentile(X, 1, axis=0), np.percentile(X, 99, axis=0)
-        self._check_range()
-        return self
-
-    @property
-    def n_features(self) -> int:
-        return int(np.prod(self.shape))
-
-    def settings(self) -> dict:
-        return {"kind": "grid", "shape": list(self.shape), "low": self.low.tolist(),
-                "high": self.high.tolist()}
-
-    def transform(self, torques) -> np.ndarray:
-        """The cell of each row of ``torques`` (n, 3)."""
-        if self.low is None:
-            raise ValueError("the grid has no range: fit it or give low and high")
-        t = np.asarray(torques, dtype=float)
-        n = np.asarray(self.shape)
-        idx = np.floor((t - self.low) / (self.high - self.low) * n).astype(np.int64)
-        idx = np.clip(idx, 0, n - 1)
-        return (idx[:, 0] * n[1] + idx[:, 1]) * n[2] + idx[:, 2]
-
-    def __call__(self, torque) -> int:
-        t = np.asarray(torque, dtype=float)
-        if t.shape != (3,) or not np.isfinite(t).all():
-            raise ValueError(f"torque must be 3 finite numbers (Mx, My, Mz), got {t.tolist()}")
-        return int(self.transform(t[None, :])[0])
-
-
-class KMeansFeatures:
-    """The nearest of k centres found by scikit-learn's ``KMeans`` over training torques.
-
-    The fit runs on one thread: KMeans sums over chunks in parallel, and a different thread
-    count moves the centres in their last digits."""
-
-    def __init__(self, n_clusters: int = N_UNITS, random_state=0):
-        self.n_clusters = n_clusters
-        self.random_state = random_state
-        self.centres = None
-
-    def fit(self, X) -> KMeansFeatures:
-        from sklearn.cluster import KMeans
-
-        X = np.asarray(X, dtype=float)
-        if X.ndim != 2 or X.shape[1] != 3 or not np.all(np.isfinite(X)):
-            raise ValueError(f"X must be finite torques of shape (n, 3), got {X.shape}")
-        from threadpoolctl import threadpool_limits
-
-        with threadpool_limits(1):
-            km = KMeans(self.n_clusters, n_init=10, random_state=self.random_state).fit(X)
-        self.centres = km.cluster_centers_
-        return self
-
-    @property
-    def n_features(self) -> int:
-        return int(self.n_clusters)
-
-    def settings(self) -> dict:
-        return {"kind": "kmeans", "centres": None if self.centres is None
-                else self.centres.tolist()}
-
-    def __call__(self, torque) -> int:
-        if self.centres is None:
-            raise ValueError("fit the k-means features before using them")
-        t = np.asarray(torque, dtype=float)
-        if t.shape != (3,) or not np.isfinite(t).all():
-            raise ValueError(f"torque must be 3 finite numbers (Mx, My, Mz), got {t.tolist()}")
-        d = self.centres - t
-        return int(np.argmin(np.einsum("ij,ij->i", d, d)))
-
-
-class AutomatonFeatures:
-    """The state of an automaton that reads the SOM winner of each reading of a trial.
-
-    Before the first reading of a trial the automaton is in its initial state (:meth:`reset`);
-    each reading's winner takes it along its transition. A transition the automaton has no
-    entry for re-synchronises as if the trial had started at that winner, and failing that goes
-    to an extra *unknown* state (:func:`replica.automata.transition_table_for_learning`), so
-    there are ``n_states + 1`` features. The feature is the state after the current reading:
-    what the network's hidden state, partitioned, keeps of the winners so far.
-    """
-
-    def __init__(self, automaton: automata.Automaton, winner: SOMFeatures):
-        if not isinstance(automaton, automata.Automaton):
-            raise TypeError(f"automaton must be a replica.automata.Automaton, got "
-                            f"{type(automaton).__name__}")
-        if len(automaton.alphabet) != winner.n_features:
-            raise ValueError(f"the automaton reads {len(automaton.alphabet)} symbols, the map "
-                             f"has {winner.n_features} units")
-        table, initial = automata.transition_table_for_learning(automaton, 1)
-        self.automaton = automaton
-        self.winner = winner
-        self._table = table[:, :winner.n_features]
-        self._initial = int(initial)
-        self._q = self._initial
-
-    @property
-    def n_features(self) -> int:
-        return int(self._table.shape[0])
-
-    def settings(self) -> dict:
-        return {"kind": "automaton", "n_states": int(self.automaton.n_states),
-                "winner": self.winner.settings()}
-
-    def reset(self) -> None:
-        self._q = self._initial
-
-    def __call__(self, torque) -> int:
-        self._q = int(self._table[self._q, self.winner(torque)])
-        return self._q
-
-
-class HistoryPerception:
-    """State identification with features that remember the trial's readings: ``features``
-    state x location region, like :class:`replica.agent.Perception`.
-
-    :func:`replica.agent.run_trials` asks for the state of an observation twice (as the next
-    state of one step and the state of the next); the features read each observation once (an
-    observation is known by its time, which grows within a trial). :meth:`reset` starts a
-    trial; wrapped in :class:`_ResettingEnv`, the environment calls it on every ``reset``.
-    """
-
-    def __init__(self, features, regions: LocationRegions):
-        self.features = features
-        self.regions = regions
-        self._last = (None, None)
-
-    @property
-    def n_states(self) -> int:
-        return self.features.n_features * self.regions.n_regions
-
-    def settings(self) -> dict:
-        from ..agent import settings_of
-        return {"features": settings_of(self.features), "regions": settings_of(self.regions)}
-
-    def reset(self) -> None:
-        self.features.reset()
-        self._last = (None, None)
-
-    def __call__(self, obs: dict) -> int:
-        t = float(obs["time"])
-        if self._last[0] != t:
-            self._last = (t, self.features(obs["torque"]))
-        return int(self._last[1] * self.regions.n_regions + self.regions(obs["location"]))
-
-
-class _ResettingEnv:
-    """An environment whose ``reset`` also resets a perception's memory (everything else is
-    the wrapped environment's)."""
-
-    def __init__(self, env, perception: HistoryPerception):
-        self._env = env
-        self._perception = perception
-
-    def reset(self, *args, **kwargs):
-        self._perception.reset()
-        return self._env.reset(*args, **kwargs)
-
-    def __getattr__(self, name):
-        return getattr(self._env, name)
 
 
 # ---------------------------------------------------------------------------- sequences
@@ -538,97 +352,6 @@ def information_table(mode: str) -> pd.DataFrame:
                                        "share"])
 
 
-# ---------------------------------------------------------------------------- deep RL
-def deep_rl_available() -> bool:
-    """Whether Stable-Baselines3 (the ``[rl]`` extra) can be imported."""
-    try:
-        import stable_baselines3  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-#: the units of the deep learners' inputs: force in N, torque in 0.01 N m, location in mm and
-#: degrees, so that each input's typical size is of order one (an MLP's default initialisation
-#: expects that; in SI units the torques would be about 0.01)
-OBS_UNITS = np.array([1.0, 1.0, 1.0, 0.01, 0.01, 0.01, 1e-3, 1e-3, 1.0])
-
-
-def _gym():
-    import gymnasium
-    return gymnasium
-
-
-class DeepRLObservation:
-    """A gymnasium wrapper for the deep learners: the observation is the filtered wrench and
-    the location, ``(Fx, Fy, Fz, Mx, My, Mz, dx, dy, dyaw)`` in :data:`OBS_UNITS`; each reset
-    starts the next trial of a run on the same starts as chapter 5's (the seed SB3 passes is
-    not used), and each finished trial is a row of :attr:`rows` (the columns of
-    :data:`replica.agent.LOG_COLUMNS`, temperature NaN)."""
-
-    def __new__(cls, env, seed_key):
-        gymnasium = _gym()
-
-        class _Wrapper(gymnasium.Wrapper):
-            def __init__(self, env, seed_key):
-                super().__init__(env)
-                bound = np.concatenate([env.unwrapped.wrench_bound,
-                                        env.observation_space["location"].high]) / OBS_UNITS
-                self.observation_space = gymnasium.spaces.Box(-bound, bound, dtype=np.float64)
-                self.seed_key = seed_key
-                self.rows: list = []
-                self._trial = 0
-
-            def _flat(self, obs):
-                v = np.concatenate([obs["force"], obs["torque"], obs["location"]])
-                return np.clip(v / OBS_UNITS, self.observation_space.low,
-                               self.observation_space.high)
-
-            def reset(self, *, seed=None, options=None):
-                env_seed, _ = trial_streams(self.seed_key, self._trial)
-                obs, info = self.env.reset(seed=env_seed, options=options)
-                return self._flat(obs), info
-
-            def step(self, action):
-                obs, r, term, trunc, info = self.env.step(int(action))
-                if term or trunc:
-                    self.rows.append((self._trial, float(info["start_offset"][0]),
-                                      float(info["start_offset"][1]),
-                                      float(info["start_yaw_deg"]), int(info["steps"]),
-                                      float(info["time"]), bool(info["success"]),
-                                      int(info["false_alarms"]), math.nan))
-                    self._trial += 1
-                return self._flat(obs), r, term, trunc, info
-
-        return _Wrapper(env, seed_key)
-
-
-def _deep_run(condition: str, peg: str, n: int, mode: str, seed: int) -> pd.DataFrame:
-    """``n`` trials of SB3's ``DQN`` or ``PPO`` (documented defaults, one CPU thread) learning
-    ``peg`` on chapter 5's starts; the trial log."""
-    if not deep_rl_available():
-        raise ImportError("the deep RL conditions need Stable-Baselines3: pip install "
-                          "'replica[rl]'")
-    import torch
-    from stable_baselines3 import DQN, PPO
-    from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
-
-    torch.set_num_threads(1)
-    timeout = _timeout(mode, peg)
-    env = DeepRLObservation(ch5._env(peg, timeout), ch5._key(f"learn_{peg}", seed))
-    steps_per_s = env.unwrapped.metadata["render_fps"]     # one frame per step
-    # an upper bound of the steps of n trials: DQN's exploration schedule is a fraction of it
-    budget = int(n * (math.ceil(timeout * steps_per_s) + 2))
-    algo = {"dqn": DQN, "ppo": PPO}[condition]
-    model = algo("MlpPolicy", env, seed=_int_seed(f"ch6_{condition}_{peg}", seed),
-                 device="cpu", verbose=0)
-    model.learn(total_timesteps=budget, callback=StopTrainingOnMaxEpisodes(n, verbose=0))
-    rows = env.rows[:n]
-    if len(rows) < n:
-        raise RuntimeError(f"{condition} ran {len(rows)} trials of {n} within its step budget")
-    return pd.DataFrame(rows, columns=list(LOG_COLUMNS))
-
-
 # ---------------------------------------------------------------------------- runs
 def _learning_task(condition: str, peg: str, mode: str, seed: int) -> pd.DataFrame:
     sc = scale(mode)
@@ -645,7 +368,8 @@ def _learning_task(condition: str, peg: str, mode: str, seed: int) -> pd.DataFra
         if path.is_file():
             return pd.read_csv(path)
         t0 = time.perf_counter()
-        log = _deep_run(condition, peg, n, mode, seed)
+        log = deep_run(condition, ch5._env(peg, _timeout(mode, peg)), n,
+                       ch5._key(f"learn_{peg}", seed), _int_seed(f"ch6_{condition}_{peg}", seed))
         folder.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(".tmp")
         log.to_csv(tmp, index=False)
@@ -657,7 +381,7 @@ def _learning_task(condition: str, peg: str, mode: str, seed: int) -> pd.DataFra
     env = ch5._env(peg, _timeout(mode, peg))
     if condition == "automaton":
         perception = HistoryPerception(features, regions)
-        env = _ResettingEnv(env, perception)
+        env = ResettingEnv(env, perception)
     else:
         from ..agent import Perception
         perception = Perception(features, regions)
@@ -692,7 +416,7 @@ def wall_times(mode: str) -> pd.DataFrame:
     sc = scale(mode)
     rows = []
     for peg in sc.pegs:
-        for cond in _conditions():
+        for cond in CONDITIONS:
             for s in range(sc.n_seeds):
                 log = learning_log(cond, peg, mode, s)
                 path = (_folder(mode) / f"{cond}_{peg}_{_run_tag(sc, mode, peg, cond)}_s{s}"
@@ -713,8 +437,6 @@ def learning_log(condition: str, peg: str, mode: str, seed: int = 0) -> pd.DataF
     return _learning_task(condition, peg, mode, int(seed))
 
 
-def _conditions() -> tuple:
-    return CONDITIONS if deep_rl_available() else TABULAR
 
 
 def _seeded(s: int, *key) -> tuple:
@@ -727,15 +449,16 @@ def tasks(mode: str) -> list[tuple]:
     """The graph's tasks ``(key, dependencies, cost)`` in chapter 5's key convention (keys
     ``("ch6", condition, peg)`` for the first seed, ``("seed", s, "ch6", condition, peg)`` for
     the others), after the chapter 5 tasks they read (the map; its data for the grid and
-    k-means; the learning run for ``"winner"``); cost in simulated seconds. The deep learners
-    are left out when Stable-Baselines3 is not installed."""
+    k-means; the learning run for ``"winner"``); cost in simulated seconds. The deep learners'
+    tasks need Stable-Baselines3 (the ``[rl]`` extra) and fail with an ImportError saying so
+    without it."""
     sc = scale(mode)
     out = []
     for s in range(sc.n_seeds):
         for peg in sc.pegs:
             som = _seeded(s, "som", peg)
             cost = _trials(sc, peg) * _timeout(mode, peg) * 0.95
-            for cond in _conditions():
+            for cond in CONDITIONS:
                 deps = (som,)
                 if cond == "winner":
                     deps = (_seeded(s, "learn", peg),)
@@ -791,7 +514,7 @@ def learning_table(mode: str, block: int | None = None) -> pd.DataFrame:
     block = sc.block if block is None else block
     rows = []
     for peg in sc.pegs:
-        for cond in _conditions():
+        for cond in CONDITIONS:
             for s in range(sc.n_seeds):
                 log = learning_log(cond, peg, mode, s)
                 b = ch5.success_per_block(log, block=min(block, len(log)),
