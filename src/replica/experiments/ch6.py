@@ -99,9 +99,9 @@ class Scale:
     elman_hidden: int = 2           # Sect. 3.5.3's networks have 2 hidden units
     elman_epochs: int = 150         # Sect. 3.5.3
     # the partition of each hidden unit's [0, 1] (Sect. 3.3): with 3 intervals the square's
-    # minimal automaton has 22 states (23 features with the unknown one), about the 24 units
-    # of the SOM it replaces, so the two tables are the same size; 2, 4, 5 and 6 intervals
-    # give 3, 35, 66 and 91 states (300 random trials of the quick mode's map)
+    # minimal automaton had 19 and 22 states on two recordings of 300 random trials (the
+    # quick mode's map), about the 24 units of the SOM it replaces, so the two tables are
+    # about the same size; 2, 4 and 5 intervals gave 3-10, 33-35 and 66-71 states
     intervals: int = 3
     n_clusters: int = N_UNITS
     block: int = 250                # trials per point of the learning curves
@@ -141,9 +141,10 @@ def _timeout(mode: str, peg: str) -> float:
 
 # ---------------------------------------------------------------------------- cache
 #: the code of this module that cached results depend on (the tables and figures read them)
-_CACHED_CODE = ("TRAIN_SHARE", "Scale", "SCALES", "_trials", "_timeout", "_run_tag",
-                "_int_seed", "_winner", "_regions", "_record_task", "record_sequences",
-                "extract_automaton", "features_for", "_learning_task")
+#: (the scale's values that a run reads are in its file's tag, see _run_tag)
+_CACHED_CODE = ("TRAIN_SHARE", "_trials", "_timeout", "_run_tag", "_int_seed", "_winner",
+                "_regions", "_record_task", "record_sequences", "extract_automaton", "_extract",
+                "features_for", "_learning_task")
 
 
 @functools.lru_cache(maxsize=1)
@@ -259,7 +260,12 @@ def extract_automaton(peg: str, mode: str, seed: int = 0) -> ExtractedAutomaton:
     units; 2 hidden units; learning rate 0.04 and momentum 0.7 as in Sect. 3.5.3) learns to
     predict the next winner of :func:`record_sequences`; its hidden states on the training
     sequences, partitioned into ``intervals`` per unit, give an NFA that is determinised and
-    minimised (:mod:`replica.automata`)."""
+    minimised (:mod:`replica.automata`). Computed once per process and cache folder."""
+    return _extract(peg, mode, int(seed), str(_folder(mode)))
+
+
+@functools.lru_cache(maxsize=16)
+def _extract(peg: str, mode: str, seed: int, folder: str) -> ExtractedAutomaton:
     sc = scale(mode)
     seqs = record_sequences(peg, mode, seed)
     if len(seqs) < 2:
@@ -309,7 +315,8 @@ def information_table(mode: str) -> pd.DataFrame:
     :func:`replica.experiments.ch5_diagnostics.state_information`). The automaton reads each
     trial from its start. Columns ``peg``, ``seed``, ``target``, ``source``, ``n``, ``H``,
     ``I`` and ``share`` (``I / H``). Plug-in estimates grow with the number of values a source
-    takes; the four features take 22-24 each, so they compare on equal terms."""
+    takes; the four features take about 20 to 24 each, so they compare on about equal
+    terms."""
     from ..agent import offset_octant
     from .ch5_diagnostics import CONTACT_FZ, conditional_entropy_bits, entropy_bits
 
