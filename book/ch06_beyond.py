@@ -62,9 +62,9 @@ display(claims.assume(
     "channel, with 4 cells on Mx, 3 on My and 2 on Mz (24, the SOM's units; the outer cells are "
     "open-ended); k-means (scikit-learn, 10 starts) finds 24 centres in the same torques, in "
     "N m, as the SOM does.",
-    "DQN and PPO run with Stable-Baselines3's documented defaults (MlpPolicy; DQN's "
-    "exploration falls over the first tenth of an upper bound of the run's steps, the "
-    "trials times the longest trial's steps). Their inputs are the filtered force (N), torque "
+    "DQN and PPO run with Stable-Baselines3's documented defaults (MlpPolicy; a discount of "
+    "0.99 where the tables use none; DQN's exploration falls over the first tenth of an "
+    "upper bound of the run's steps, the trials times the longest trial's steps). Their inputs are the filtered force (N), torque "
     "(in 0.01 N m) and location (mm, degrees), so that each is of order one; not the clock, "
     "which the tables do not see either. One CPU thread.",
 ))
