@@ -848,7 +848,8 @@ def _execute(graph, mode, seed, workers, progress, scheduler, desc) -> pd.DataFr
         if scheduler == "synchronous" or (scheduler is None and workers == 1):
             _run_synchronous(graph, names, (mode, seed, where), finish)
         else:
-            _run_on_cluster(graph, names, (mode, seed, where), finish, scheduler, workers)
+            _run_on_cluster(graph, names, (mode, seed, where), finish, scheduler, workers,
+                            desc)
     finally:
         if bar is not None:
             bar.close()
@@ -883,7 +884,7 @@ def _run_synchronous(graph, names, args, finish) -> None:
         raise RuntimeError(f"ch5 task {_task_name(failed)} failed: {exc!r}") from exc
 
 
-def _run_on_cluster(graph, names, args, finish, address, workers) -> None:
+def _run_on_cluster(graph, names, args, finish, address, workers, desc="ch5") -> None:
     """:func:`run_all`'s graph on a Dask cluster: a local one of ``workers`` processes
     (``address`` None; closed at the end, also after an error or an interruption) or the
     running one at ``address`` (left running; this run's tasks are cancelled if it stops)."""
@@ -900,7 +901,7 @@ def _run_on_cluster(graph, names, args, finish, address, workers) -> None:
             except OSError as exc:
                 raise OSError(f"no Dask scheduler answers at {address}: {exc}") from exc
         from tqdm.auto import tqdm
-        tqdm.write(f"ch5 {args[0]}: Dask dashboard at {client.dashboard_link}")
+        tqdm.write(f"{desc}: Dask dashboard at {client.dashboard_link}")
         _check_workers(client, args[2][1])
         futures: dict = {}
         for k, (deps, priority) in graph.items():
