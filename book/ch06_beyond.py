@@ -154,10 +154,11 @@ for peg in sc.pegs:
     verdict = "helps" if a - w > max(ws, as_, 1e-9) else (
         "hurts" if w - a > max(ws, as_, 1e-9) else "makes no difference beyond the seed spread")
     told = info[(info.peg == peg) & (info.target == "octant")].groupby("source")["share"].mean()
+    before = (f"; before learning it told {told['automaton']:.2f} of the octant's entropy "
+              f"against {told['winner']:.2f} for the winner"
+              if {"automaton", "winner"} <= set(told.index) else "")
     lines.append(f"- **History, {peg}:** the automaton state {verdict}: {a:.1f} ± {as_:.1f}% "
-                 f"against {w:.1f} ± {ws:.1f}% for the SOM winner in the last block; before "
-                 f"learning it told {told.get('automaton', float('nan')):.2f} of the octant's "
-                 f"entropy against {told.get('winner', float('nan')):.2f} for the winner.")
+                 f"against {w:.1f} ± {ws:.1f}% for the SOM winner in the last block{before}.")
     if "dqn" in set(summary.condition):
         (d, ds), (p, ps) = _last(peg, "dqn"), _last(peg, "ppo")
         lines.append(f"- **Deep RL, {peg}:** DQN {d:.1f} ± {ds:.1f}% and PPO {p:.1f} ± {ps:.1f}% "
