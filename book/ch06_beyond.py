@@ -118,7 +118,7 @@ replica.figures.save(fig, "ch6.2-learning")
 plt.close("all")
 
 # %%
-summary = ch6.summary_table(mode)
+summary = ch6.summary_table(mode, table=table)
 replica.figures.save(summary, "ch6.3-summary")
 for r in summary.itertuples(index=False):
     claims.control(f"beyond the thesis, {r.peg}, {r.condition}: last block within the timeout "

@@ -45,6 +45,7 @@ from ..agent import (
     PEG_ACTIONS,
     LearningPolicy,
     LocationRegions,
+    Perception,
     QLearner,
     SOMFeatures,
     _checkpoint_files,
@@ -143,8 +144,8 @@ def _timeout(mode: str, peg: str) -> float:
 #: the code of this module that cached results depend on (the tables and figures read them)
 #: (the scale's values that a run reads are in its file's tag, see _run_tag)
 _CACHED_CODE = ("TRAIN_SHARE", "_trials", "_timeout", "_run_tag", "_int_seed", "_winner",
-                "_regions", "_record_task", "record_sequences", "extract_automaton", "_extract",
-                "features_for", "_learning_task")
+                "_regions", "_record_task", "record_sequences", "_split", "extract_automaton",
+                "_extract", "features_for", "_learning_task", "_run_folder")
 
 
 @functools.lru_cache(maxsize=1)
@@ -221,12 +222,11 @@ def recorded_samples(peg: str, mode: str, seed: int = 0) -> pd.DataFrame:
     return pd.read_csv(_record_task(peg, mode, seed))
 
 
-def _split(samples: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
-    """The recorded trials that train the Elman network and those that validate it."""
-    trials = np.unique(samples["trial"])
-    n_train = max(1, int(round(len(trials) * TRAIN_SHARE)))
-    valid = trials[n_train:] if len(trials) > n_train else trials[:1]
-    return trials[:n_train], valid
+def _split(items):
+    """The first :data:`TRAIN_SHARE` of the recorded trials (or their sequences) train the
+    Elman network, the rest validate it (the first one when there is no rest)."""
+    n_train = max(1, int(round(len(items) * TRAIN_SHARE)))
+    return items[:n_train], (items[n_train:] if len(items) > n_train else items[:1])
 
 
 def record_sequences(peg: str, mode: str, seed: int = 0) -> list[np.ndarray]:
@@ -235,8 +235,7 @@ def record_sequences(peg: str, mode: str, seed: int = 0) -> list[np.ndarray]:
     df = recorded_samples(peg, mode, seed)
     w = _winner(peg, mode, seed)
     units = np.array([w(x) for x in df[["Mx", "My", "Mz"]].to_numpy()], dtype=np.int64)
-    return [units[df["trial"].to_numpy() == t].astype(np.int64)
-            for t in np.unique(df["trial"])]
+    return [units[df["trial"].to_numpy() == t] for t in np.unique(df["trial"])]
 
 
 @dataclass
@@ -270,8 +269,7 @@ def _extract(peg: str, mode: str, seed: int, folder: str) -> ExtractedAutomaton:
     seqs = record_sequences(peg, mode, seed)
     if len(seqs) < 2:
         raise ValueError(f"need at least 2 recorded sequences, got {len(seqs)}")
-    n_train = max(1, int(round(len(seqs) * TRAIN_SHARE)))
-    train, valid = seqs[:n_train], seqs[n_train:] or seqs[:1]    # as _split
+    train, valid = _split(seqs)
     rng = np.random.default_rng(ch5._key(f"ch6_elman_{peg}", seed))
     net = elman.ElmanNetwork(N_UNITS, n_hidden=sc.elman_hidden, learning_rate=0.04,
                              momentum=0.7, n_epochs=sc.elman_epochs, random_state=rng)
@@ -326,18 +324,18 @@ def information_table(mode: str) -> pd.DataFrame:
         regions = _regions(peg)
         for s in range(sc.n_seeds):
             df = recorded_samples(peg, mode, s)
-            _, valid = _split(df)
+            _, valid = _split(np.unique(df["trial"]))
             X = df[["Mx", "My", "Mz"]].to_numpy()
             trial = df["trial"].to_numpy()
             values = {}
+            starts = np.r_[True, trial[1:] != trial[:-1]]      # the rows are in trial order
             for cond in TABULAR:
                 f = features_for(cond, peg, mode, s)
                 out = np.empty(len(df), dtype=np.int64)
-                for t in np.unique(trial):
-                    if cond == "automaton":
+                for i, x in enumerate(X):
+                    if starts[i] and cond == "automaton":
                         f.reset()
-                    for i in np.flatnonzero(trial == t):
-                        out[i] = f(X[i])
+                    out[i] = f(x)
                 values[cond] = out
             reg = np.array([regions(v) for v in df[["loc_x", "loc_y", "loc_yaw"]].to_numpy()])
             keep = np.isin(trial, valid) & (df["Fz"].to_numpy() < CONTACT_FZ)
@@ -369,7 +367,7 @@ def _learning_task(condition: str, peg: str, mode: str, seed: int) -> pd.DataFra
             raise ValueError(f"chapter 5's {peg} run of {mode} mode has {len(log)} trials, "
                              f"fewer than the {n} compared here")
         return log.iloc[:n].reset_index(drop=True)
-    folder = _folder(mode) / f"{condition}_{peg}_{_run_tag(sc, mode, peg, condition)}_s{seed}"
+    folder = _run_folder(sc, mode, peg, condition, seed)
     if condition in DEEP:
         path = folder / "log.csv"
         if path.is_file():
@@ -390,7 +388,6 @@ def _learning_task(condition: str, peg: str, mode: str, seed: int) -> pd.DataFra
         perception = HistoryPerception(features, regions)
         env = ResettingEnv(env, perception)
     else:
-        from ..agent import Perception
         perception = Perception(features, regions)
     learner = QLearner(perception.n_states, PEG_ACTIONS[peg], **ch5.LEARNER)
     done = _checkpoint_files(folder) if folder.is_dir() else None
@@ -403,6 +400,11 @@ def _learning_task(condition: str, peg: str, mode: str, seed: int) -> pd.DataFra
     if len(log) > before:
         _add_wall(folder, time.perf_counter() - t0, len(log) - before)
     return log
+
+
+def _run_folder(sc: Scale, mode: str, peg: str, condition: str, seed: int) -> Path:
+    """The cache folder of one learning run."""
+    return _folder(mode) / f"{condition}_{peg}_{_run_tag(sc, mode, peg, condition)}_s{seed}"
 
 
 def _add_wall(folder: Path, seconds: float, trials: int) -> None:
@@ -426,8 +428,7 @@ def wall_times(mode: str) -> pd.DataFrame:
         for cond in CONDITIONS:
             for s in range(sc.n_seeds):
                 log = learning_log(cond, peg, mode, s)
-                path = (_folder(mode) / f"{cond}_{peg}_{_run_tag(sc, mode, peg, cond)}_s{s}"
-                        / "wall.json")
+                path = _run_folder(sc, mode, peg, cond, s) / "wall.json"
                 d = json.loads(path.read_text()) if path.is_file() else {}
                 rows.append({"peg": peg, "condition": cond, "seed": s,
                              "trials": d.get("trials", 0), "wall_s": d.get("wall_s", math.nan),
@@ -442,8 +443,6 @@ def learning_log(condition: str, peg: str, mode: str, seed: int = 0) -> pd.DataF
     if peg not in PEG_ACTIONS:
         raise ValueError(f"unknown peg {peg!r}; expected one of {sorted(PEG_ACTIONS)}")
     return _learning_task(condition, peg, mode, int(seed))
-
-
 
 
 def _seeded(s: int, *key) -> tuple:
@@ -531,11 +530,13 @@ def learning_table(mode: str, block: int | None = None) -> pd.DataFrame:
     return df[["peg", "condition", "seed", "first_trial", "last_trial", "success"]]
 
 
-def summary_table(mode: str, target: float = 80.0) -> pd.DataFrame:
+def summary_table(mode: str, target: float = 80.0, table: pd.DataFrame | None = None
+                  ) -> pd.DataFrame:
     """Per peg and condition, over seeds: the success of the first and the last block (mean and
     standard deviation, per cent within the timeout) and the first trial whose block reaches
-    ``target`` per cent (the earliest over seeds; NaN where no block does)."""
-    t = learning_table(mode)
+    ``target`` per cent (the earliest over seeds; NaN where no block does); from ``table``
+    when given (:func:`learning_table` of the mode, which is read otherwise)."""
+    t = learning_table(mode) if table is None else table
     rows = []
     for (peg, cond), g in t.groupby(["peg", "condition"], sort=False):
         first = g[g.first_trial == g.first_trial.min()].success

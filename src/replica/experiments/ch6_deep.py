@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+import gymnasium
 import numpy as np
 import pandas as pd
 
@@ -29,53 +30,40 @@ def deep_rl_available() -> bool:
 OBS_UNITS = np.array([1.0, 1.0, 1.0, 0.01, 0.01, 0.01, 1e-3, 1e-3, 1.0])
 
 
-def _gym():
-    import gymnasium
-    return gymnasium
-
-
-class DeepRLObservation:
+class DeepRLObservation(gymnasium.Wrapper):
     """A gymnasium wrapper for the deep learners: the observation is the filtered wrench and
     the location, ``(Fx, Fy, Fz, Mx, My, Mz, dx, dy, dyaw)`` in :data:`OBS_UNITS`; each reset
     starts the next trial of a run on the same starts as chapter 5's (the seed SB3 passes is
     not used), and each finished trial is a row of :attr:`rows` (the columns of
     :data:`replica.agent.LOG_COLUMNS`, temperature NaN)."""
 
-    def __new__(cls, env, seed_key):
-        gymnasium = _gym()
+    def __init__(self, env, seed_key):
+        super().__init__(env)
+        bound = np.concatenate([env.unwrapped.wrench_bound,
+                                env.observation_space["location"].high]) / OBS_UNITS
+        self.observation_space = gymnasium.spaces.Box(-bound, bound, dtype=np.float64)
+        self.seed_key = seed_key
+        self.rows: list = []
+        self._trial = 0
 
-        class _Wrapper(gymnasium.Wrapper):
-            def __init__(self, env, seed_key):
-                super().__init__(env)
-                bound = np.concatenate([env.unwrapped.wrench_bound,
-                                        env.observation_space["location"].high]) / OBS_UNITS
-                self.observation_space = gymnasium.spaces.Box(-bound, bound, dtype=np.float64)
-                self.seed_key = seed_key
-                self.rows: list = []
-                self._trial = 0
+    def _flat(self, obs):
+        v = np.concatenate([obs["force"], obs["torque"], obs["location"]])
+        return np.clip(v / OBS_UNITS, self.observation_space.low, self.observation_space.high)
 
-            def _flat(self, obs):
-                v = np.concatenate([obs["force"], obs["torque"], obs["location"]])
-                return np.clip(v / OBS_UNITS, self.observation_space.low,
-                               self.observation_space.high)
+    def reset(self, *, seed=None, options=None):
+        env_seed, _ = trial_streams(self.seed_key, self._trial)
+        obs, info = self.env.reset(seed=env_seed, options=options)
+        return self._flat(obs), info
 
-            def reset(self, *, seed=None, options=None):
-                env_seed, _ = trial_streams(self.seed_key, self._trial)
-                obs, info = self.env.reset(seed=env_seed, options=options)
-                return self._flat(obs), info
-
-            def step(self, action):
-                obs, r, term, trunc, info = self.env.step(int(action))
-                if term or trunc:
-                    self.rows.append((self._trial, float(info["start_offset"][0]),
-                                      float(info["start_offset"][1]),
-                                      float(info["start_yaw_deg"]), int(info["steps"]),
-                                      float(info["time"]), bool(info["success"]),
-                                      int(info["false_alarms"]), math.nan))
-                    self._trial += 1
-                return self._flat(obs), r, term, trunc, info
-
-        return _Wrapper(env, seed_key)
+    def step(self, action):
+        obs, r, term, trunc, info = self.env.step(int(action))
+        if term or trunc:
+            self.rows.append((self._trial, float(info["start_offset"][0]),
+                              float(info["start_offset"][1]), float(info["start_yaw_deg"]),
+                              int(info["steps"]), float(info["time"]), bool(info["success"]),
+                              int(info["false_alarms"]), math.nan))
+            self._trial += 1
+        return self._flat(obs), r, term, trunc, info
 
 
 def deep_run(algorithm: str, env, n: int, seed_key, seed: int) -> pd.DataFrame:

@@ -86,12 +86,11 @@ class KMeansFeatures:
 
     def fit(self, X) -> KMeansFeatures:
         from sklearn.cluster import KMeans
+        from threadpoolctl import threadpool_limits
 
         X = np.asarray(X, dtype=float)
         if X.ndim != 2 or X.shape[1] != 3 or not np.all(np.isfinite(X)):
             raise ValueError(f"X must be finite torques of shape (n, 3), got {X.shape}")
-        from threadpoolctl import threadpool_limits
-
         with threadpool_limits(1):
             km = KMeans(self.n_clusters, n_init=10, random_state=self.random_state).fit(X)
         self.centres = km.cluster_centers_
