@@ -591,6 +591,85 @@ by_yaw = {name: diag.success_by_start(logs[f"learn_{name}"], "abs_yaw", [0, 1, 2
 pd.concat(by_yaw, names=["run"]).round(1)
 
 # %% [markdown]
+# Why can a learnt controller do worse than the random one? The table starts at zero and
+# every action costs -1, so a value only falls as updates reach it; it is anchored from below
+# only where trials succeed. First, the learnt values by location region: for each run, the
+# visit-weighted best Q-value of the central region (around the start, where the hole is
+# expected) and of the outer ones (beyond the regions' 2 mm thresholds), with their visits.
+
+# %%
+value_rows = []
+for name in ("cylinder", "square", "triangle"):
+    r = ch5.learning_run(name, mode, seed, progress=False)
+    v = diag.value_by_region(r.learner, r.perception.regions)
+    row = {"run": name}
+    for part, sel in (("central", v.central), ("outer", ~v.central)):
+        w = v[sel & (v.visits > 0)]
+        row[f"visits, {part}"] = int(w.visits.sum())
+        row[f"V, {part}"] = float((w.V * w.visits).sum() / w.visits.sum())
+    value_rows.append(row)
+values_by_region = pd.DataFrame(value_rows)
+replica.figures.save(values_by_region, "ch5.3-value-by-region")
+values_by_region.round(2)
+
+# %% [markdown]
+# Then where the learnt controllers' steps go: the learnt controller (learning off, at its
+# last temperature) and the random one on the same starts, with the share of perceptions in
+# the outer regions and at the border of the exploration square, the median true offset and
+# the share of trials beyond the 3-degree capture window at their start and their end.
+
+# %%
+drift = pd.concat([diag.learnt_vs_random(peg, mode, seed) for peg in ("square", "triangle")],
+                  ignore_index=True)
+replica.figures.save(drift, "ch5.3-learnt-vs-random")
+for d in drift.itertuples(index=False):
+    claims.control(f"{d.peg}, {d.controller} controller: success on {d.trials} common starts "
+                   "(%)", round(d[3], 1), note="within the learning timeout")
+    claims.control(f"{d.peg}, {d.controller} controller: perceptions in the outer regions (%)",
+                   round(d[5], 1), note="|location| beyond the regions' 2 mm thresholds")
+for v in values_by_region.itertuples(index=False):
+    claims.control(f"{v.run} learning run: visit-weighted best Q-value, central / outer regions",
+                   f"{v[2]:.2f} / {v[4]:.2f}", note=f"{v[1]} / {v[3]} visits")
+drift.round(1)
+
+# %% tags=["remove-input"]
+from IPython.display import Markdown
+
+
+def _drift_facts(peg):
+    """The measured pattern behind a learnt controller below random, for ``peg``: each part
+    is True only where this run's numbers show it."""
+    v = values_by_region.set_index("run").loc[peg]
+    d = drift[drift.peg == peg].set_index("controller")
+    learnt, rand = d.loc["learnt, learning off"], d.loc["random"]
+    return {"outer_better": bool(v["V, outer"] > v["V, central"]),
+            "fewer_updates": bool(v["visits, outer"] < v["visits, central"]),
+            "drifts": bool(learnt["in outer regions (%)"] > rand["in outer regions (%)"]),
+            "below_random": bool(learnt["success (%)"] < rand["success (%)"]),
+            "v": v, "learnt": learnt, "random": rand}
+
+
+_f = _drift_facts("square")
+_text = [f"Square, this run: V {_f['v']['V, outer']:.1f} in the outer regions "
+         f"({int(_f['v']['visits, outer'])} visits) against {_f['v']['V, central']:.1f} in the "
+         f"central one ({int(_f['v']['visits, central'])} visits); the learnt controller puts "
+         f"{_f['learnt']['in outer regions (%)']:.0f}% of its perceptions in the outer regions "
+         f"against the random one's {_f['random']['in outer regions (%)']:.0f}%, and inserts "
+         f"{_f['learnt']['success (%)']:.0f}% of the common starts against "
+         f"{_f['random']['success (%)']:.0f}%."]
+if _f["outer_better"] and _f["fewer_updates"] and _f["drifts"] and _f["below_random"]:
+    _text.append("So the outer regions look better because fewer updates reached them, not "
+                 "because they are nearer the hole (where the state cannot tell the way, few "
+                 "trials succeed and no success anchors the values), and the learnt controller "
+                 "follows them outwards, away from the hole: that is how it ends below random.")
+else:
+    _text.append("This run does not show the whole pattern (outer regions valued above the "
+                 "central one for want of updates, the learnt controller drifting outwards and "
+                 "ending below random), so it says nothing here about why the learnt "
+                 "controller ends where it does.")
+display(Markdown(" ".join(_text)))
+
+# %% [markdown]
 # ### The claims
 #
 # The broken edge and the damping control (see "How far off the hole the peg is still
@@ -635,7 +714,21 @@ def _why_poly(peg):
             " so the limit is what the perceived state tells, not the actions, the physics or "
             f"the learner; in the {peg}'s ablation at {int(ab.trials.max())} trials the "
             + ", ".join(f"{name} ends at {r['last (%)']:.0f}%" for name, r in ab.iterrows())
-            + " (see 'Why it learns')")
+            + _why_below_random(peg) + " (see 'Why it learns')")
+
+
+def _why_below_random(peg):
+    f = _drift_facts(peg)
+    text = (f"; on {int(f['learnt'].trials)} common starts the learnt controller inserts "
+            f"{f['learnt']['success (%)']:.0f}% against the random one's "
+            f"{f['random']['success (%)']:.0f}%, with {f['learnt']['in outer regions (%)']:.0f}% "
+            f"of its perceptions in the outer location regions against "
+            f"{f['random']['in outer regions (%)']:.0f}%")
+    if f["outer_better"] and f["fewer_updates"] and f["drifts"] and f["below_random"]:
+        text += (f": those regions, reached by fewer updates, keep better values (V "
+                 f"{f['v']['V, outer']:.1f} against {f['v']['V, central']:.1f} in the central "
+                 "one), as no success anchors them, and the learnt controller follows them")
+    return text
 
 
 cyl = ("the simulated cylinder learns more slowly than the real one and ends below it (see the "

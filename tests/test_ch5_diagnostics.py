@@ -3,6 +3,7 @@ of the learner they argue for: the SOM's input scaling, the learning-rate rules,
 timeout. The MuJoCo checks at the end catch an aliased state before a long learning run."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -391,3 +392,45 @@ def test_support_centroid_of_known_supports():
     assert u.uMx.iloc[0] == pytest.approx(0.0, abs=1e-8)
     assert u.uMy.iloc[0] == pytest.approx(hole + width / 2 - 2e-3, abs=1e-4)
     assert u.iloc[1].isna().all()
+
+
+def test_value_by_region_weights_the_best_values_by_visits():
+    regions = LocationRegions(n_angle_segments=1)          # 3 x 3 cells, region 4 central
+    learner = SimpleNamespace(Q_=np.zeros((2 * 9, 3)), N_=np.zeros((2 * 9, 3), int))
+    # unit 0 and unit 1 in the central region: best values -4 and -1, visits 3 and 1
+    learner.Q_[0 * 9 + 4] = [-4.0, -5.0, -6.0]
+    learner.N_[0 * 9 + 4] = [1, 1, 1]
+    learner.Q_[1 * 9 + 4] = [-2.0, -1.0, -3.0]
+    learner.N_[1 * 9 + 4] = [0, 1, 0]
+    # a corner region (x cell 2, y cell 2) seen by unit 1 only
+    learner.Q_[1 * 9 + 8] = [-0.5, -0.5, -0.5]
+    learner.N_[1 * 9 + 8] = [2, 0, 0]
+    v = D.value_by_region(learner, regions).set_index("region")
+    assert v.loc[4, "central"] and not v.drop(index=4).central.any()
+    assert v.loc[4, "visits"] == 4 and v.loc[4, "units"] == 2
+    assert v.loc[4, "V"] == pytest.approx((3 * -4.0 + 1 * -1.0) / 4)
+    assert (v.loc[8, ["x cell", "y cell"]] == [2, 2]).all() and v.loc[8, "V"] == -0.5
+    assert math.isnan(v.loc[0, "V"]) and v.loc[0, "visits"] == 0
+    with pytest.raises(ValueError, match="not a multiple of the 9 regions"):
+        D.value_by_region(SimpleNamespace(Q_=np.zeros((10, 3)), N_=np.zeros((10, 3))), regions)
+
+
+def test_drift_summary_of_two_trials():
+    rows = [  # trial, loc_x, loc_y (m), dx, dy (m), yaw error (deg), success
+        (0, 0.000, 0.000, 0.003, 0.004, 4.0, True),
+        (0, 0.003, 0.000, 0.000, 0.001, 1.0, True),
+        (1, 0.000, 0.000, 0.006, 0.008, -1.0, False),
+        (1, 0.000, -0.0049, 0.006, 0.008, -5.0, False),
+    ]
+    s = pd.DataFrame(rows, columns=["trial", "loc_x", "loc_y", "dx", "dy", "yaw_error",
+                                    "success"])
+    d = D.drift_summary(s, half_width=0.005, threshold=0.002)
+    assert d["trials"] == 2 and d["success (%)"] == 50.0 and d["perceptions per trial"] == 2.0
+    assert d["in outer regions (%)"] == 50.0        # the second rows of both trials
+    assert d["at the border (%)"] == 25.0           # 4.9 mm is within 0.1 mm of 5 mm
+    assert d["median offset (mm)"] == pytest.approx(7.5)   # of 5, 1, 10 and 10 mm
+    assert d["|yaw| > 3 deg at start (%)"] == 50.0 and d["|yaw| > 3 deg at end (%)"] == 50.0
+    with pytest.raises(ValueError, match="half_width must be a positive length"):
+        D.drift_summary(s, half_width=0.0, threshold=0.002)
+    with pytest.raises(ValueError, match="samples is empty"):
+        D.drift_summary(s.iloc[:0], half_width=0.005, threshold=0.002)

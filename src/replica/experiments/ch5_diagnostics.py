@@ -56,7 +56,8 @@ __all__ = ["sensing_samples", "state_information", "entropy_bits", "conditional_
            "uniform_pressure_torques",
            "oracle_policy",
            "OracleState", "FactoredState", "ABLATIONS", "ablation_run", "ablation_table",
-           "table_coverage", "offset_octant", "SAMPLE_COLUMNS", "Scale", "SCALES", "scale",
+           "table_coverage", "value_by_region", "drift_summary", "learnt_vs_random",
+           "offset_octant", "SAMPLE_COLUMNS", "Scale", "SCALES", "scale",
            "VARIANTS", "variant_samples", "variant_perception", "information_table",
            "oracle_rates", "oracle_log", "markov_run", "torque_maps", "success_by_start",
            "tasks", "run_task"]
@@ -553,9 +554,10 @@ def table_coverage(learner) -> dict:
     correlation between an action's Q-value and its number of updates.
 
     With a zero start and a reward of -1 per action every update lowers a value, so while the
-    table drains the most-tried actions look worst (``q_count_corr`` < 0) and the Boltzmann
-    choice favours the least-tried ones, which can do worse than random; once values reflect
-    the actions' worth, the best actions are the most tried (``q_count_corr`` > 0)."""
+    table drains the most-tried actions look worst (``q_count_corr`` < 0); once values reflect
+    the actions' worth, the best actions are the most tried (``q_count_corr`` > 0). The same
+    holds between states: a state few updates have reached keeps a value near the zero start
+    and draws the learner towards it (:func:`value_by_region`, :func:`learnt_vs_random`)."""
     N = learner.N_
     visited = N.sum(axis=1) > 0
     if not visited.any():
@@ -579,6 +581,88 @@ def table_coverage(learner) -> dict:
             "q_count_corr": corr,
             "updates": int(N.sum())}
 
+
+
+def value_by_region(learner, regions) -> pd.DataFrame:
+    """The learnt values by location region: one row per region of ``regions`` (a
+    :class:`~replica.agent.LocationRegions`: x cell, y cell, angle segment) with the visits of
+    its states (updates of any action), the SOM units seen there and ``V``, the
+    visit-weighted best Q-value ``max_u Q(i, u)`` of its states. ``central`` marks the middle
+    x and y cell (around the start, where the hole is expected).
+
+    With a zero start and -1 per action a value stays near 0 where few updates have reached
+    it, so a table whose outer regions look better than the central one draws its learner
+    away from the hole, whatever the torques say."""
+    Q, N = np.asarray(learner.Q_), np.asarray(learner.N_)
+    n_reg, cells = int(regions.n_regions), int(regions.n_cells)
+    if Q.shape[0] % n_reg:
+        raise ValueError(f"the table has {Q.shape[0]} states, not a multiple of the "
+                         f"{n_reg} regions")
+    V = Q.max(axis=1).reshape(-1, n_reg)
+    visits = N.sum(axis=1).reshape(-1, n_reg)
+    mid = cells // 2 if cells % 2 else -1
+    rows = []
+    for r in range(n_reg):
+        ix, iy, ia = r % cells, (r // cells) % cells, r // (cells * cells)
+        w = visits[:, r]
+        rows.append({"region": r, "x cell": ix, "y cell": iy, "angle segment": ia,
+                     "central": ix == mid and iy == mid, "visits": int(w.sum()),
+                     "units": int((w > 0).sum()),
+                     "V": float((V[:, r] * w).sum() / w.sum()) if w.sum() else float("nan")})
+    return pd.DataFrame(rows)
+
+
+def drift_summary(samples: pd.DataFrame, half_width: float, threshold: float,
+                  capture_deg: float = 3.0) -> dict:
+    """Where a controller's steps go, from :func:`sensing_samples` rows: the trials, the
+    per cent that succeeded, perceptions per trial, the per cent of perceptions in the outer
+    location regions (``|loc_x|`` or ``|loc_y|`` beyond ``threshold`` m) and at the border of
+    the exploration square (within 0.1 mm of ``half_width`` m), the median true offset (mm),
+    and the per cent of trials whose yaw error is beyond ``capture_deg`` at their first and at
+    their last perception."""
+    if len(samples) == 0:
+        raise ValueError("samples is empty")
+    for name, v in (("half_width", half_width), ("threshold", threshold)):
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be a positive length in m, got {v!r}")
+    trials = samples.groupby("trial")
+    first, last = trials.first(), trials.last()
+    edge = np.maximum(samples["loc_x"].abs(), samples["loc_y"].abs())
+    return {"trials": int(trials.ngroups),
+            "success (%)": 100 * float(first["success"].mean()),
+            "perceptions per trial": float(trials.size().mean()),
+            "in outer regions (%)": 100 * float((edge > threshold).mean()),
+            "at the border (%)": 100 * float((edge >= half_width - 1e-4).mean()),
+            "median offset (mm)": 1e3 * float(np.median(np.hypot(samples["dx"], samples["dy"]))),
+            f"|yaw| > {capture_deg:g} deg at start (%)":
+                100 * float((first["yaw_error"].abs() > capture_deg).mean()),
+            f"|yaw| > {capture_deg:g} deg at end (%)":
+                100 * float((last["yaw_error"].abs() > capture_deg).mean())}
+
+
+def learnt_vs_random(peg: str, mode: str, seed: int = 0, progress: bool = False
+                     ) -> pd.DataFrame:
+    """The learnt controller of the chapter's learning run of ``peg`` (learning off, at its
+    last temperature) and the random controller on the same :attr:`Scale.oracle_trials`
+    starts (a stream of their own), in the chapter's cell within the run's timeout: one row
+    per controller with :func:`drift_summary`'s columns. Not cached: a few minutes in full
+    mode, after the learning run."""
+    from ..agent import LearningPolicy
+    from . import ch5
+    run = ch5.learning_run(peg, mode, seed, progress=False)
+    env = _variant_env(peg, "model", run.timeout)
+    n = scale(mode).oracle_trials
+    key = ch5._key(f"drift_{peg}", seed)
+    threshold = max(abs(v) for v in run.perception.regions.settings()["thresholds"])
+    half = env.cell.control.explore_half_width
+    rows = []
+    for name, policy, perception in (
+            ("learnt, learning off", LearningPolicy(run.learner, learn=False), run.perception),
+            ("random", RandomPolicy(env.n_actions), None)):
+        s = sensing_samples(env, n, seed=key, policy=policy, perception=perception,
+                            progress=progress)
+        rows.append({"peg": peg, "controller": name, **drift_summary(s, half, threshold)})
+    return pd.DataFrame(rows)
 
 # ---------------------------------------------------------------------------- experiments
 @dataclass(frozen=True)
