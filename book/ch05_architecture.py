@@ -542,8 +542,8 @@ mk_block = max(1, min(500, len(mk_log) // 3))
 markov = ch5.success_per_block(mk_log, block=mk_block, within=sc5.poly_timeout)
 replica.figures.save(markov, "ch5.3-markov-square")
 cover = []
-for name in ch5.LEARNING:
-    r = ch5.learning_run(name, mode, seed, progress=False)
+runs = {name: ch5.learning_run(name, mode, seed, progress=False) for name in ch5.LEARNING}
+for name, r in runs.items():
     cover.append({"run": name, "trials": len(r.log), "states": r.perception.n_states,
                   **diag.table_coverage(r.learner)})
 cover.append({"run": "square, Markov state", "trials": len(mk_log),
@@ -598,17 +598,10 @@ pd.concat(by_yaw, names=["run"]).round(1)
 # expected) and of the outer ones (beyond the regions' 2 mm thresholds), with their visits.
 
 # %%
-value_rows = []
-for name in ("cylinder", "square", "triangle"):
-    r = ch5.learning_run(name, mode, seed, progress=False)
-    v = diag.value_by_region(r.learner, r.perception.regions)
-    row = {"run": name}
-    for part, sel in (("central", v.central), ("outer", ~v.central)):
-        w = v[sel & (v.visits > 0)]
-        row[f"visits, {part}"] = int(w.visits.sum())
-        row[f"V, {part}"] = float((w.V * w.visits).sum() / w.visits.sum())
-    value_rows.append(row)
-values_by_region = pd.DataFrame(value_rows)
+values_by_region = pd.DataFrame(
+    [{"run": name, **diag.central_and_outer_values(runs[name].learner,
+                                                   runs[name].perception.regions)}
+     for name in ("cylinder", "square", "triangle")])
 replica.figures.save(values_by_region, "ch5.3-value-by-region")
 values_by_region.round(2)
 
@@ -619,7 +612,7 @@ values_by_region.round(2)
 # the share of trials beyond the 3-degree capture window at their start and their end.
 
 # %%
-drift = pd.concat([diag.learnt_vs_random(peg, mode, seed) for peg in ("square", "triangle")],
+drift = pd.concat([diag.learnt_vs_random(runs[peg], mode, seed) for peg in ("square", "triangle")],
                   ignore_index=True)
 replica.figures.save(drift, "ch5.3-learnt-vs-random")
 for d in drift.itertuples(index=False):
@@ -638,15 +631,18 @@ from IPython.display import Markdown
 
 def _drift_facts(peg):
     """The measured pattern behind a learnt controller below random, for ``peg``: each part
-    is True only where this run's numbers show it."""
+    is True only where this run's numbers show it, and ``shown`` where all of them are."""
     v = values_by_region.set_index("run").loc[peg]
     d = drift[drift.peg == peg].set_index("controller")
     learnt, rand = d.loc["learnt, learning off"], d.loc["random"]
-    return {"outer_better": bool(v["V, outer"] > v["V, central"]),
+    facts = {"outer_better": bool(v["V, outer"] > v["V, central"]),
             "fewer_updates": bool(v["visits, outer"] < v["visits, central"]),
             "drifts": bool(learnt["in outer regions (%)"] > rand["in outer regions (%)"]),
             "below_random": bool(learnt["success (%)"] < rand["success (%)"]),
             "v": v, "learnt": learnt, "random": rand}
+    facts["shown"] = all(facts[k] for k in ("outer_better", "fewer_updates", "drifts",
+                                            "below_random"))
+    return facts
 
 
 _f = _drift_facts("square")
@@ -657,7 +653,7 @@ _text = [f"Square, this run: V {_f['v']['V, outer']:.1f} in the outer regions "
          f"against the random one's {_f['random']['in outer regions (%)']:.0f}%, and inserts "
          f"{_f['learnt']['success (%)']:.0f}% of the common starts against "
          f"{_f['random']['success (%)']:.0f}%."]
-if _f["outer_better"] and _f["fewer_updates"] and _f["drifts"] and _f["below_random"]:
+if _f["shown"]:
     _text.append("So the outer regions look better because fewer updates reached them, not "
                  "because they are nearer the hole (where the state cannot tell the way, few "
                  "trials succeed and no success anchors the values), and the learnt controller "
@@ -724,7 +720,7 @@ def _why_below_random(peg):
             f"{f['random']['success (%)']:.0f}%, with {f['learnt']['in outer regions (%)']:.0f}% "
             f"of its perceptions in the outer location regions against "
             f"{f['random']['in outer regions (%)']:.0f}%")
-    if f["outer_better"] and f["fewer_updates"] and f["drifts"] and f["below_random"]:
+    if f["shown"]:
         text += (f": those regions, reached by fewer updates, keep better values (V "
                  f"{f['v']['V, outer']:.1f} against {f['v']['V, central']:.1f} in the central "
                  "one), as no success anchors them, and the learnt controller follows them")

@@ -434,3 +434,12 @@ def test_drift_summary_of_two_trials():
         D.drift_summary(s, half_width=0.0, threshold=0.002)
     with pytest.raises(ValueError, match="samples is empty"):
         D.drift_summary(s.iloc[:0], half_width=0.005, threshold=0.002)
+
+
+def test_central_and_outer_values_leave_unvisited_regions_out():
+    regions = LocationRegions(n_angle_segments=1)
+    learner = SimpleNamespace(Q_=np.zeros((9, 2)), N_=np.zeros((9, 2), int))
+    learner.Q_[4], learner.N_[4] = [-3.0, -2.0], [2, 2]      # central: V -2, 4 visits
+    learner.Q_[0], learner.N_[0] = [-1.0, -5.0], [1, 0]      # a corner: V -1, 1 visit
+    assert D.central_and_outer_values(learner, regions) == {
+        "visits, central": 4, "V, central": -2.0, "visits, outer": 1, "V, outer": -1.0}

@@ -56,7 +56,8 @@ __all__ = ["sensing_samples", "state_information", "entropy_bits", "conditional_
            "uniform_pressure_torques",
            "oracle_policy",
            "OracleState", "FactoredState", "ABLATIONS", "ablation_run", "ablation_table",
-           "table_coverage", "value_by_region", "drift_summary", "learnt_vs_random",
+           "table_coverage", "value_by_region", "central_and_outer_values", "drift_summary",
+           "learnt_vs_random",
            "offset_octant", "SAMPLE_COLUMNS", "Scale", "SCALES", "scale",
            "VARIANTS", "variant_samples", "variant_perception", "information_table",
            "oracle_rates", "oracle_log", "markov_run", "torque_maps", "success_by_start",
@@ -582,7 +583,6 @@ def table_coverage(learner) -> dict:
             "updates": int(N.sum())}
 
 
-
 def value_by_region(learner, regions) -> pd.DataFrame:
     """The learnt values by location region: one row per region of ``regions`` (a
     :class:`~replica.agent.LocationRegions`: x cell, y cell, angle segment) with the visits of
@@ -610,6 +610,18 @@ def value_by_region(learner, regions) -> pd.DataFrame:
                      "units": int((w > 0).sum()),
                      "V": float((V[:, r] * w).sum() / w.sum()) if w.sum() else float("nan")})
     return pd.DataFrame(rows)
+
+
+def central_and_outer_values(learner, regions) -> dict:
+    """:func:`value_by_region` in two parts, the central region and the outer ones: the visits
+    of each and its visit-weighted best Q-value ``V`` (regions never visited left out)."""
+    v = value_by_region(learner, regions)
+    out = {}
+    for part, sel in (("central", v.central), ("outer", ~v.central)):
+        w = v[sel & (v.visits > 0)]
+        out[f"visits, {part}"] = int(w.visits.sum())
+        out[f"V, {part}"] = float((w.V * w.visits).sum() / w.visits.sum())
+    return out
 
 
 def drift_summary(samples: pd.DataFrame, half_width: float, threshold: float,
@@ -640,16 +652,15 @@ def drift_summary(samples: pd.DataFrame, half_width: float, threshold: float,
                 100 * float((last["yaw_error"].abs() > capture_deg).mean())}
 
 
-def learnt_vs_random(peg: str, mode: str, seed: int = 0, progress: bool = False
-                     ) -> pd.DataFrame:
-    """The learnt controller of the chapter's learning run of ``peg`` (learning off, at its
-    last temperature) and the random controller on the same :attr:`Scale.oracle_trials`
-    starts (a stream of their own), in the chapter's cell within the run's timeout: one row
-    per controller with :func:`drift_summary`'s columns. Not cached: a few minutes in full
-    mode, after the learning run."""
+def learnt_vs_random(run, mode: str, seed: int = 0, progress: bool = False) -> pd.DataFrame:
+    """The learnt controller of a chapter learning run (a :class:`~replica.experiments.ch5.
+    LearningRun`; learning off, at its last temperature) and the random controller on the
+    same :attr:`Scale.oracle_trials` starts (a stream of their own), in the chapter's cell
+    within the run's timeout: one row per controller with :func:`drift_summary`'s columns.
+    Not cached: a few minutes in full mode."""
     from ..agent import LearningPolicy
     from . import ch5
-    run = ch5.learning_run(peg, mode, seed, progress=False)
+    peg = run.peg
     env = _variant_env(peg, "model", run.timeout)
     n = scale(mode).oracle_trials
     key = ch5._key(f"drift_{peg}", seed)
@@ -663,6 +674,7 @@ def learnt_vs_random(peg: str, mode: str, seed: int = 0, progress: bool = False
                             progress=progress)
         rows.append({"peg": peg, "controller": name, **drift_summary(s, half, threshold)})
     return pd.DataFrame(rows)
+
 
 # ---------------------------------------------------------------------------- experiments
 @dataclass(frozen=True)
