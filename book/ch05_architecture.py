@@ -595,7 +595,9 @@ pd.concat(by_yaw, names=["run"]).round(1)
 # every action costs -1, so a value only falls as updates reach it; it is anchored from below
 # only where trials succeed. First, the learnt values by location region: for each run, the
 # visit-weighted best Q-value of the central region (around the start, where the hole is
-# expected) and of the outer ones (beyond the regions' 2 mm thresholds), with their visits.
+# expected) and of the outer ones (beyond the regions' 2 mm thresholds), with their visits,
+# their visited states and the visits per visited state (the outer regions are 8 of the 9
+# location cells: they can hold more visits in all and still far fewer per state).
 
 # %%
 values_by_region = pd.DataFrame(
@@ -620,9 +622,11 @@ for d in drift.itertuples(index=False):
                    "(%)", round(d[3], 1), note="within the learning timeout")
     claims.control(f"{d.peg}, {d.controller} controller: perceptions in the outer regions (%)",
                    round(d[5], 1), note="|location| beyond the regions' 2 mm thresholds")
-for v in values_by_region.itertuples(index=False):
+for _, v in values_by_region.iterrows():
     claims.control(f"{v.run} learning run: visit-weighted best Q-value, central / outer regions",
-                   f"{v[2]:.2f} / {v[4]:.2f}", note=f"{v[1]} / {v[3]} visits")
+                   f"{v['V, central']:.2f} / {v['V, outer']:.2f}",
+                   note=f"{v['visits per state, central']:.0f} / "
+                        f"{v['visits per state, outer']:.0f} visits per visited state")
 drift.round(1)
 
 # %% tags=["remove-input"]
@@ -636,7 +640,8 @@ def _drift_facts(peg):
     d = drift[drift.peg == peg].set_index("controller")
     learnt, rand = d.loc["learnt, learning off"], d.loc["random"]
     facts = {"outer_better": bool(v["V, outer"] > v["V, central"]),
-            "fewer_updates": bool(v["visits, outer"] < v["visits, central"]),
+            "fewer_updates": bool(v["visits per state, outer"]
+                                  < v["visits per state, central"]),
             "drifts": bool(learnt["in outer regions (%)"] > rand["in outer regions (%)"]),
             "below_random": bool(learnt["success (%)"] < rand["success (%)"]),
             "v": v, "learnt": learnt, "random": rand}
@@ -647,8 +652,9 @@ def _drift_facts(peg):
 
 _f = _drift_facts("square")
 _text = [f"Square, this run: V {_f['v']['V, outer']:.1f} in the outer regions "
-         f"({int(_f['v']['visits, outer'])} visits) against {_f['v']['V, central']:.1f} in the "
-         f"central one ({int(_f['v']['visits, central'])} visits); the learnt controller puts "
+         f"({_f['v']['visits per state, outer']:.0f} visits per visited state) against "
+         f"{_f['v']['V, central']:.1f} in the central one "
+         f"({_f['v']['visits per state, central']:.0f} per state); the learnt controller puts "
          f"{_f['learnt']['in outer regions (%)']:.0f}% of its perceptions in the outer regions "
          f"against the random one's {_f['random']['in outer regions (%)']:.0f}%, and inserts "
          f"{_f['learnt']['success (%)']:.0f}% of the common starts against "

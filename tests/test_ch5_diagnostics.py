@@ -442,4 +442,20 @@ def test_central_and_outer_values_leave_unvisited_regions_out():
     learner.Q_[4], learner.N_[4] = [-3.0, -2.0], [2, 2]      # central: V -2, 4 visits
     learner.Q_[0], learner.N_[0] = [-1.0, -5.0], [1, 0]      # a corner: V -1, 1 visit
     assert D.central_and_outer_values(learner, regions) == {
-        "visits, central": 4, "V, central": -2.0, "visits, outer": 1, "V, outer": -1.0}
+        "visits, central": 4, "states, central": 1, "visits per state, central": 4.0,
+        "V, central": -2.0, "visits, outer": 1, "states, outer": 1,
+        "visits per state, outer": 1.0, "V, outer": -1.0}
+
+
+def test_central_and_outer_values_count_visits_per_visited_state():
+    # two SOM units x 9 regions (state = unit * 9 + region): the outer regions hold more
+    # visits in all (3 states x 4) than the central one (1 state x 10), but fewer per state
+    regions = LocationRegions(n_angle_segments=1)
+    learner = SimpleNamespace(Q_=np.full((18, 2), -1.0), N_=np.zeros((18, 2), int))
+    learner.N_[4] = [5, 5]
+    for s in (0, 9 + 2, 9 + 8):
+        learner.N_[s] = [4, 0]
+    v = D.central_and_outer_values(learner, regions)
+    assert (v["visits, central"], v["visits, outer"]) == (10, 12)
+    assert (v["states, central"], v["states, outer"]) == (1, 3)
+    assert v["visits per state, central"] == 10.0 and v["visits per state, outer"] == 4.0

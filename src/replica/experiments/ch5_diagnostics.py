@@ -614,12 +614,18 @@ def value_by_region(learner, regions) -> pd.DataFrame:
 
 def central_and_outer_values(learner, regions) -> dict:
     """:func:`value_by_region` in two parts, the central region and the outer ones: the visits
-    of each and its visit-weighted best Q-value ``V`` (regions never visited left out)."""
+    of each, its visited states (SOM unit x region), the visits per visited state and its
+    visit-weighted best Q-value ``V`` (regions never visited left out). The outer regions are
+    many (8 of 9 location cells), so they can hold more visits in all and still far fewer
+    per state: the per-state count is the one that says how far a value has been pulled
+    down."""
     v = value_by_region(learner, regions)
     out = {}
     for part, sel in (("central", v.central), ("outer", ~v.central)):
         w = v[sel & (v.visits > 0)]
         out[f"visits, {part}"] = int(w.visits.sum())
+        out[f"states, {part}"] = int(w.units.sum())
+        out[f"visits per state, {part}"] = float(w.visits.sum() / w.units.sum())
         out[f"V, {part}"] = float((w.V * w.visits).sum() / w.visits.sum())
     return out
 
