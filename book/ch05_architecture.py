@@ -550,6 +550,10 @@ cover.append({"run": "square, Markov state", "trials": len(mk_log),
               "states": mk_learner.n_states, **diag.table_coverage(mk_learner)})
 coverage = pd.DataFrame(cover)
 replica.figures.save(coverage, "ch5.3-coverage")
+for c in coverage.dropna(subset=["value_visits_corr"]).itertuples(index=False):
+    claims.control(f"{c.run}: rank correlation of a state's best value with its visits",
+                   round(c.value_visits_corr, 2),
+                   note=f"{c.states_visited} visited states after {c.trials} trials")
 for o in oracle.itertuples(index=False):
     claims.control(f"oracle policy, {o.peg}: inserted within 30 s (%)", round(o[3], 1),
                    note=f"{o.trials} trials; knows the true offset and yaw error")
@@ -593,7 +597,12 @@ pd.concat(by_yaw, names=["run"]).round(1)
 # %% [markdown]
 # Why can a learnt controller do worse than the random one? The table starts at zero and
 # every action costs -1, so a value only falls as updates reach it; it is anchored from below
-# only where trials succeed. First, the learnt values by location region: for each run, the
+# only where trials succeed. Where none does, with no discount and timeouts that bootstrap, a
+# state's best value is little more than a count of its updates: the coverage table's
+# `value_visits_corr` (the rank correlation over visited states between a state's best value
+# and its visits) is then near -1, and the learner, preferring the least-updated states, acts
+# as a novelty seeker. The Markov control, whose successes anchor its values, is the
+# reference. First, the learnt values by location region: for each run, the
 # visit-weighted best Q-value of the central region (around the start, where the hole is
 # expected) and of the outer ones (beyond the regions' 2 mm thresholds), with their visits,
 # their visited states and the visits per visited state (the outer regions are 8 of the 9
@@ -643,10 +652,12 @@ def _drift_facts(peg):
             "fewer_updates": bool(v["visits per state, outer"]
                                   < v["visits per state, central"]),
             "drifts": bool(learnt["in outer regions (%)"] > rand["in outer regions (%)"]),
+            "seeks_fewer_updates": bool(learnt["median visits of the perceived states"]
+                                        < rand["median visits of the perceived states"]),
             "below_random": bool(learnt["success (%)"] < rand["success (%)"]),
             "v": v, "learnt": learnt, "random": rand}
     facts["shown"] = all(facts[k] for k in ("outer_better", "fewer_updates", "drifts",
-                                            "below_random"))
+                                            "seeks_fewer_updates", "below_random"))
     return facts
 
 
@@ -656,19 +667,23 @@ _text = [f"Square, this run: V {_f['v']['V, outer']:.1f} in the outer regions "
          f"{_f['v']['V, central']:.1f} in the central one "
          f"({_f['v']['visits per state, central']:.0f} per state); the learnt controller puts "
          f"{_f['learnt']['in outer regions (%)']:.0f}% of its perceptions in the outer regions "
-         f"against the random one's {_f['random']['in outer regions (%)']:.0f}%, and inserts "
+         f"against the random one's {_f['random']['in outer regions (%)']:.0f}%, perceives "
+         f"states the table had updated a median "
+         f"{_f['learnt']['median visits of the perceived states']:.0f} times against "
+         f"{_f['random']['median visits of the perceived states']:.0f}, and inserts "
          f"{_f['learnt']['success (%)']:.0f}% of the common starts against "
          f"{_f['random']['success (%)']:.0f}%."]
 if _f["shown"]:
     _text.append("So the outer regions look better because fewer updates reached them, not "
                  "because they are nearer the hole (where the state cannot tell the way, few "
                  "trials succeed and no success anchors the values), and the learnt controller "
-                 "follows them outwards, away from the hole: that is how it ends below random.")
+                 "seeks the least-updated states, outwards, away from the hole: that is how it "
+                 "ends below random.")
 else:
     _text.append("This run does not show the whole pattern (outer regions valued above the "
-                 "central one for want of updates, the learnt controller drifting outwards and "
-                 "ending below random), so it says nothing here about why the learnt "
-                 "controller ends where it does.")
+                 "central one for want of updates, the learnt controller seeking the "
+                 "least-updated states, drifting outwards and ending below random), so it says "
+                 "nothing here about why the learnt controller ends where it does.")
 display(Markdown(" ".join(_text)))
 
 # %% [markdown]
@@ -707,14 +722,22 @@ def _why_poly(peg):
                 & (info.source == "unit x region")].set_index("target")
     share = {t: rows.loc[t, "I"] / rows.loc[t, "H"] for t in rows.index}
     ab = ablations[peg].set_index("state")
+    last = ab["last (%)"]
+    by_oracle = oracle.set_index("peg").loc[peg, "within 30 s (%)"]
+    # the perceived state is the limit where the actions and physics allow the task (the
+    # oracle policy at 80% or more), the learner learns it from a state that tells the way
+    # (the Markov control at 80% or more) and the thesis's state ends 20 points or more below
+    state_limits = (by_oracle >= 80 and last["Markov state"] >= 80
+                    and last["thesis state"] <= last["Markov state"] - 20)
     return (f"the thesis's state (unit x region) removes {share.get('octant', np.nan):.0%} of "
             f"the uncertainty of the direction to the hole and "
             f"{share.get('yaw_sign', np.nan):.0%} of the yaw sign's in random {peg} trials "
-            f"(plug-in estimates); the oracle policy inserts "
-            f"{oracle.set_index('peg').loc[peg, 'within 30 s (%)']:.0f}% within 30 s and "
-            f"the same learner on a Markov state ends at {ab.loc['Markov state', 'last (%)']:.0f}%,"
-            " so the limit is what the perceived state tells, not the actions, the physics or "
-            f"the learner; in the {peg}'s ablation at {int(ab.trials.max())} trials the "
+            f"(plug-in estimates); the oracle policy inserts {by_oracle:.0f}% within 30 s and "
+            f"the same learner on a Markov state ends at {last['Markov state']:.0f}%, "
+            + ("so the limit is what the perceived state tells, not the actions, the physics or "
+               "the learner" if state_limits else
+               "so these controls do not single out the perceived state as the limit")
+            + f"; in the {peg}'s ablation at {int(ab.trials.max())} trials the "
             + ", ".join(f"{name} ends at {r['last (%)']:.0f}%" for name, r in ab.iterrows())
             + _why_below_random(peg) + " (see 'Why it learns')")
 

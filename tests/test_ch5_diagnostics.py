@@ -116,6 +116,17 @@ def test_table_coverage():
     assert cov["q_count_corr"] == pytest.approx(-1.0)
     q.N_[1] = [1, 3]
     assert D.table_coverage(q)["q_count_corr"] == pytest.approx(0.0)     # (-1 + 1) / 2
+    assert np.isnan(cov["value_visits_corr"])                            # 2 visited states
+
+
+def test_table_coverage_ranks_values_against_visits():
+    q = QLearner(5, 2)
+    q.N_[:] = [[1, 1], [3, 2], [5, 5], [9, 9], [0, 0]]
+    q.Q_[:] = [[-1, -2], [-4, -3], [-9, -8], [-20, -30], [0, 0]]
+    # the more visits a (visited) state has, the lower its best value: a table of counts
+    assert D.table_coverage(q)["value_visits_corr"] == pytest.approx(-1.0)
+    q.Q_[3] = [0.5, -30]                  # the most visited state now the best one
+    assert D.table_coverage(q)["value_visits_corr"] == pytest.approx(0.2)
 
 
 # ---------------------------------------------------------------------------- the learner
@@ -459,3 +470,23 @@ def test_central_and_outer_values_count_visits_per_visited_state():
     assert (v["visits, central"], v["visits, outer"]) == (10, 12)
     assert (v["states, central"], v["states, outer"]) == (1, 3)
     assert v["visits per state, central"] == 10.0 and v["visits per state, outer"] == 4.0
+
+
+def test_perceived_visits_reads_the_table_at_each_perceived_state():
+    rows = pd.DataFrame({c: [0.0, 0.0, 0.0] for c in D.SAMPLE_COLUMNS})
+    rows["loc_x"] = [-0.003, 0.0, 0.003]
+    regions = LocationRegions(n_angle_segments=1)
+    perception = Perception(SOMFeatures(SOM(6, 4, topology="hexa").set_codebook(
+        np.zeros((24, 3)))), regions)            # one winner (unit 0) for every torque
+    learner = QLearner(perception.n_states, 2)
+    learner.N_[regions(np.array([0.003, 0.0, 0.0]))] = [2, 5]
+    assert D.perceived_visits(rows, perception, learner).tolist() == [0, 0, 7]
+
+
+def test_central_and_outer_values_are_nan_for_a_part_never_visited():
+    regions = LocationRegions(n_angle_segments=1)
+    learner = SimpleNamespace(Q_=np.zeros((9, 2)), N_=np.zeros((9, 2), int))
+    learner.N_[4] = [1, 1]
+    v = D.central_and_outer_values(learner, regions)
+    assert v["visits, outer"] == 0 and v["states, outer"] == 0
+    assert np.isnan(v["V, outer"]) and np.isnan(v["visits per state, outer"])

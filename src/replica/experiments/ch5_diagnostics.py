@@ -57,6 +57,7 @@ __all__ = ["sensing_samples", "state_information", "entropy_bits", "conditional_
            "oracle_policy",
            "OracleState", "FactoredState", "ABLATIONS", "ablation_run", "ablation_table",
            "table_coverage", "value_by_region", "central_and_outer_values", "drift_summary",
+           "perceived_visits",
            "learnt_vs_random",
            "offset_octant", "SAMPLE_COLUMNS", "Scale", "SCALES", "scale",
            "VARIANTS", "variant_samples", "variant_perception", "information_table",
@@ -552,19 +553,29 @@ def table_coverage(learner) -> dict:
     """How far a learnt table is from drained: visited states, updates per visited entry
     (mean and median), the share of actions never tried in visited states, the median best
     Q-value over visited states, and ``q_count_corr``, the mean over visited states of the
-    correlation between an action's Q-value and its number of updates.
+    correlation between an action's Q-value and its number of updates, and
+    ``value_visits_corr``, the rank (Spearman) correlation over visited states between a
+    state's best Q-value and its visits.
 
     With a zero start and a reward of -1 per action every update lowers a value, so while the
     table drains the most-tried actions look worst (``q_count_corr`` < 0); once values reflect
     the actions' worth, the best actions are the most tried (``q_count_corr`` > 0). The same
     holds between states: a state few updates have reached keeps a value near the zero start
-    and draws the learner towards it (:func:`value_by_region`, :func:`learnt_vs_random`)."""
+    and draws the learner towards it (:func:`value_by_region`, :func:`learnt_vs_random`).
+    Where no success anchors the values, an undiscounted table whose timeouts bootstrap never
+    settles: each update lowers a value, and a state's best value is little more than a count
+    of its updates (``value_visits_corr`` near -1). A table anchored by successes ranks its
+    states by their distance to the goal instead; that, too, can correlate with the visits
+    (states far from the goal are passed more often), so the number is read beside a control
+    that learns."""
+    from scipy.stats import spearmanr
     N = learner.N_
     visited = N.sum(axis=1) > 0
     if not visited.any():
         return {"states_visited": 0, "updates_per_entry_mean": 0.0,
                 "updates_per_entry_median": 0.0, "untried_share": float("nan"),
-                "median_max_q": float("nan"), "q_count_corr": float("nan"), "updates": 0}
+                "median_max_q": float("nan"), "q_count_corr": float("nan"),
+                "value_visits_corr": float("nan"), "updates": 0}
     Nv, Qv = N[visited], learner.Q_[visited]
     ok = (Nv.std(axis=1) > 0) & (Qv.std(axis=1) > 0)
     if ok.any():
@@ -574,12 +585,18 @@ def table_coverage(learner) -> dict:
                              / np.sqrt((n * n).sum(axis=1) * (q * q).sum(axis=1))))
     else:
         corr = float("nan")
+    best, visits = Qv.max(axis=1), Nv.sum(axis=1)
+    if len(best) >= 3 and np.ptp(best) > 0 and np.ptp(visits) > 0:
+        value_visits = float(spearmanr(visits, best).statistic)
+    else:
+        value_visits = float("nan")
     return {"states_visited": int(visited.sum()),
             "updates_per_entry_mean": float(Nv.mean()),
             "updates_per_entry_median": float(np.median(Nv)),
             "untried_share": float((Nv == 0).mean()),
             "median_max_q": float(np.median(Qv.max(axis=1))),
             "q_count_corr": corr,
+            "value_visits_corr": value_visits,
             "updates": int(N.sum())}
 
 
@@ -618,15 +635,18 @@ def central_and_outer_values(learner, regions) -> dict:
     visit-weighted best Q-value ``V`` (regions never visited left out). The outer regions are
     many (8 of 9 location cells), so they can hold more visits in all and still far fewer
     per state: the per-state count is the one that says how far a value has been pulled
-    down."""
+    down. A part with no visited state has NaN values."""
     v = value_by_region(learner, regions)
     out = {}
     for part, sel in (("central", v.central), ("outer", ~v.central)):
         w = v[sel & (v.visits > 0)]
+        seen = len(w) > 0
         out[f"visits, {part}"] = int(w.visits.sum())
         out[f"states, {part}"] = int(w.units.sum())
-        out[f"visits per state, {part}"] = float(w.visits.sum() / w.units.sum())
-        out[f"V, {part}"] = float((w.V * w.visits).sum() / w.visits.sum())
+        out[f"visits per state, {part}"] = (float(w.visits.sum() / w.units.sum()) if seen
+                                            else float("nan"))
+        out[f"V, {part}"] = (float((w.V * w.visits).sum() / w.visits.sum()) if seen
+                             else float("nan"))
     return out
 
 
@@ -662,8 +682,11 @@ def learnt_vs_random(run, mode: str, seed: int = 0, progress: bool = False) -> p
     """The learnt controller of a chapter learning run (a :class:`~replica.experiments.ch5.
     LearningRun`; learning off, at its last temperature) and the random controller on the
     same :attr:`Scale.oracle_trials` starts (a stream of their own), in the chapter's cell
-    within the run's timeout: one row per controller with :func:`drift_summary`'s columns.
-    Not cached: a few minutes in full mode."""
+    within the run's timeout: one row per controller with :func:`drift_summary`'s columns and
+    the median number of updates the run's table had given the states each controller
+    perceived (its visits, :func:`perceived_visits`): a controller that seeks the
+    least-updated states perceives states with fewer. Not cached: a few minutes in full
+    mode."""
     from ..agent import LearningPolicy
     from . import ch5
     peg = run.peg
@@ -678,8 +701,21 @@ def learnt_vs_random(run, mode: str, seed: int = 0, progress: bool = False) -> p
             ("random", RandomPolicy(env.n_actions), None)):
         s = sensing_samples(env, n, seed=key, policy=policy, perception=perception,
                             progress=progress)
-        rows.append({"peg": peg, "controller": name, **drift_summary(s, half, threshold)})
+        rows.append({"peg": peg, "controller": name, **drift_summary(s, half, threshold),
+                     "median visits of the perceived states": float(np.median(
+                         perceived_visits(s, run.perception, run.learner)))})
     return pd.DataFrame(rows)
+
+
+def perceived_visits(samples: pd.DataFrame, perception, learner) -> np.ndarray:
+    """For each perception of :func:`sensing_samples` rows, the number of updates
+    ``learner``'s table holds for the state ``perception`` gives it (the sum over actions of
+    ``learner.N_``)."""
+    obs = ({"torque": np.array([r.Mx, r.My, r.Mz]),
+            "location": np.array([r.loc_x, r.loc_y, r.loc_yaw])}
+           for r in samples.itertuples(index=False))
+    states = np.fromiter((perception(o) for o in obs), dtype=np.int64, count=len(samples))
+    return np.asarray(learner.N_).sum(axis=1)[states]
 
 
 # ---------------------------------------------------------------------------- experiments
