@@ -594,7 +594,7 @@ def table_coverage(learner) -> dict:
             "updates_per_entry_mean": float(Nv.mean()),
             "updates_per_entry_median": float(np.median(Nv)),
             "untried_share": float((Nv == 0).mean()),
-            "median_max_q": float(np.median(Qv.max(axis=1))),
+            "median_max_q": float(np.median(best)),
             "q_count_corr": corr,
             "value_visits_corr": value_visits,
             "updates": int(N.sum())}
