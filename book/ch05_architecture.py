@@ -618,9 +618,12 @@ values_by_region.round(2)
 
 # %% [markdown]
 # Then where the learnt controllers' steps go: the learnt controller (learning off, at its
-# last temperature) and the random one on the same starts, with the share of perceptions in
-# the outer regions and at the border of the exploration square, the median true offset and
-# the share of trials beyond the 3-degree capture window at their start and their end.
+# last temperature), the same table with each state's action values shuffled (as decided in
+# every state, knowing nothing of which action suits which state: it tells what the table
+# learnt from how decided it is) and the random controller, on the same starts, with the
+# share of perceptions in the outer regions and at the border of the exploration square, the
+# median true offset and the share of trials beyond the 3-degree capture window at their
+# start and their end.
 
 # %%
 drift = pd.concat([diag.learnt_vs_random(runs[peg], mode, seed) for peg in ("square", "triangle")],
@@ -648,6 +651,7 @@ def _drift_facts(peg):
     v = values_by_region.set_index("run").loc[peg]
     d = drift[drift.peg == peg].set_index("controller")
     learnt, rand = d.loc["learnt, learning off"], d.loc["random"]
+    twin = d.loc["learnt, actions shuffled"]
     facts = {"outer_better": bool(v["V, outer"] > v["V, central"]),
             "fewer_updates": bool(v["visits per state, outer"]
                                   < v["visits per state, central"]),
@@ -655,9 +659,13 @@ def _drift_facts(peg):
             "seeks_fewer_updates": bool(learnt["median visits of the perceived states"]
                                         < rand["median visits of the perceived states"]),
             "below_random": bool(learnt["success (%)"] < rand["success (%)"]),
-            "v": v, "learnt": learnt, "random": rand}
+            "learnt_not_decided": bool(
+                twin["in outer regions (%)"] < learnt["in outer regions (%)"]
+                and twin["success (%)"] > learnt["success (%)"]),
+            "v": v, "learnt": learnt, "random": rand, "twin": twin}
     facts["shown"] = all(facts[k] for k in ("outer_better", "fewer_updates", "drifts",
-                                            "seeks_fewer_updates", "below_random"))
+                                            "seeks_fewer_updates", "below_random",
+                                            "learnt_not_decided"))
     return facts
 
 
@@ -672,18 +680,22 @@ _text = [f"Square, this run: V {_f['v']['V, outer']:.1f} in the outer regions "
          f"{_f['learnt']['median visits of the perceived states']:.0f} times against "
          f"{_f['random']['median visits of the perceived states']:.0f}, and inserts "
          f"{_f['learnt']['success (%)']:.0f}% of the common starts against "
-         f"{_f['random']['success (%)']:.0f}%."]
+         f"{_f['random']['success (%)']:.0f}%; the same table with its actions shuffled "
+         f"puts {_f['twin']['in outer regions (%)']:.0f}% in the outer regions and inserts "
+         f"{_f['twin']['success (%)']:.0f}%."]
 if _f["shown"]:
     _text.append("So the outer regions look better because fewer updates reached them, not "
                  "because they are nearer the hole (where the state cannot tell the way, few "
                  "trials succeed and no success anchors the values), and the learnt controller "
-                 "seeks the least-updated states, outwards, away from the hole: that is how it "
-                 "ends below random.")
+                 "seeks the least-updated states, outwards, away from the hole; what carries "
+                 "it there is what its table learnt, not how decided the table is (shuffled, "
+                 "the same values stay near random): that is how it ends below random.")
 else:
     _text.append("This run does not show the whole pattern (outer regions valued above the "
                  "central one for want of updates, the learnt controller seeking the "
-                 "least-updated states, drifting outwards and ending below random), so it says "
-                 "nothing here about why the learnt controller ends where it does.")
+                 "least-updated states, drifting outwards further than its shuffled twin and "
+                 "ending below random), so it says nothing here about why the learnt "
+                 "controller ends where it does.")
 display(Markdown(" ".join(_text)))
 
 # %% [markdown]

@@ -490,3 +490,22 @@ def test_central_and_outer_values_are_nan_for_a_part_never_visited():
     v = D.central_and_outer_values(learner, regions)
     assert v["visits, outer"] == 0 and v["states, outer"] == 0
     assert np.isnan(v["V, outer"]) and np.isnan(v["visits per state, outer"])
+
+
+def test_shuffled_actions_keep_each_state_s_values_and_lose_their_order():
+    learner = QLearner(50, 10)
+    rng = np.random.default_rng(3)
+    learner.Q_ = rng.normal(size=(50, 10))
+    learner.N_ = rng.integers(0, 100, size=(50, 10))
+    before = learner.Q_.copy()
+    twin = D.shuffled_actions(learner, seed=7)
+    assert np.array_equal(learner.Q_, before)                 # the learnt table is untouched
+    # each state keeps its values (so its Boltzmann probabilities, up to their order) ...
+    assert np.array_equal(np.sort(twin.Q_, axis=1), np.sort(before, axis=1))
+    # ... and each value keeps its count
+    pairs = {(q, n) for q, n in zip(before.ravel(), learner.N_.ravel(), strict=True)}
+    assert pairs == {(q, n) for q, n in zip(twin.Q_.ravel(), twin.N_.ravel(), strict=True)}
+    # the best action moves in most states, and the same seed gives the same twin
+    assert (twin.greedy() != learner.greedy()).mean() > 0.7
+    assert np.array_equal(D.shuffled_actions(learner, seed=7).Q_, twin.Q_)
+    assert not np.array_equal(D.shuffled_actions(learner, seed=8).Q_, twin.Q_)

@@ -58,7 +58,7 @@ __all__ = ["sensing_samples", "state_information", "entropy_bits", "conditional_
            "OracleState", "FactoredState", "ABLATIONS", "ablation_run", "ablation_table",
            "table_coverage", "value_by_region", "central_and_outer_values", "drift_summary",
            "perceived_visits",
-           "learnt_vs_random",
+           "learnt_vs_random", "shuffled_actions",
            "offset_octant", "SAMPLE_COLUMNS", "Scale", "SCALES", "scale",
            "VARIANTS", "variant_samples", "variant_perception", "information_table",
            "oracle_rates", "oracle_log", "markov_run", "torque_maps", "success_by_start",
@@ -678,15 +678,31 @@ def drift_summary(samples: pd.DataFrame, half_width: float, threshold: float,
                 100 * float((last["yaw_error"].abs() > capture_deg).mean())}
 
 
+def shuffled_actions(learner, seed=0):
+    """A copy of ``learner`` (a :class:`~replica.agent.QLearner`) whose table holds each
+    state's action values in a random order, one permutation per state drawn from ``seed``
+    (the counts follow their values). In every state it is as decided as the learnt table
+    (the same values, so the same Boltzmann probabilities up to their order) and it knows
+    nothing of which action suits which state: the control of :func:`learnt_vs_random` that
+    tells what a table learnt from how decided it is."""
+    import copy
+    twin = copy.deepcopy(learner)
+    rng = np.random.default_rng(seed)
+    order = rng.permuted(np.tile(np.arange(twin.n_actions), (twin.n_states, 1)), axis=1)
+    twin.Q_ = np.take_along_axis(np.asarray(twin.Q_, dtype=float), order, axis=1)
+    twin.N_ = np.take_along_axis(np.asarray(twin.N_), order, axis=1)
+    return twin
+
+
 def learnt_vs_random(run, mode: str, seed: int = 0, progress: bool = False) -> pd.DataFrame:
     """The learnt controller of a chapter learning run (a :class:`~replica.experiments.ch5.
-    LearningRun`; learning off, at its last temperature) and the random controller on the
-    same :attr:`Scale.oracle_trials` starts (a stream of their own), in the chapter's cell
-    within the run's timeout: one row per controller with :func:`drift_summary`'s columns and
-    the median number of updates the run's table had given the states each controller
-    perceived (its visits, :func:`perceived_visits`): a controller that seeks the
-    least-updated states perceives states with fewer. Not cached: a few minutes in full
-    mode."""
+    LearningRun`; learning off, at its last temperature), the same with each state's action
+    values shuffled (:func:`shuffled_actions`) and the random controller on the same
+    :attr:`Scale.oracle_trials` starts (a stream of their own), in the chapter's cell within
+    the run's timeout: one row per controller with :func:`drift_summary`'s columns and the
+    median number of updates the run's table had given the states each controller perceived
+    (its visits, :func:`perceived_visits`): a controller that seeks the least-updated states
+    perceives states with fewer. Not cached: a few minutes in full mode."""
     from ..agent import LearningPolicy
     from . import ch5
     peg = run.peg
@@ -696,8 +712,10 @@ def learnt_vs_random(run, mode: str, seed: int = 0, progress: bool = False) -> p
     threshold = max(abs(v) for v in run.perception.regions.settings()["thresholds"])
     half = env.cell.control.explore_half_width
     rows = []
+    twin = shuffled_actions(run.learner, ch5._key(f"shuffle_{peg}", seed))
     for name, policy, perception in (
             ("learnt, learning off", LearningPolicy(run.learner, learn=False), run.perception),
+            ("learnt, actions shuffled", LearningPolicy(twin, learn=False), run.perception),
             ("random", RandomPolicy(env.n_actions), None)):
         s = sensing_samples(env, n, seed=key, policy=policy, perception=perception,
                             progress=progress)
