@@ -1,6 +1,7 @@
 """The book pipeline: figure saving with provenance, claim records, verdicts and the ledger."""
 
 import json
+import re
 
 import matplotlib
 
@@ -215,6 +216,36 @@ def test_the_project_claims_table_is_the_thesis_ledger(shared_dir):
     ours = (PROJECT / "data" / "thesis_claims.csv").read_bytes()
     assert ours == (shared_dir / "thesis" / "claims.csv").read_bytes()
 
+
+#: a number as it is written in prose: 8,000, 0.5, -1.7474 (not the digits inside p1 or 6x4)
+_NUMBER = re.compile(r"(?<![\w.])-?\d{1,3}(?:,\d{3})+(?![\w,])|(?<![\w.])-?\d+(?:\.\d+)?(?!\w)")
+
+
+def _numbers(text: str) -> set[str]:
+    return {n.lstrip("-").replace(",", "").rstrip(".") for n in _NUMBER.findall(text)}
+
+
+def test_tier_reasons_restate_no_result(shared_dir):
+    """A tier's reason says what kind of evidence a claim has, never what the run measured: a
+    number written there would go stale with the next run. Every number in a reason is one
+    the thesis prints (its text, or the claim's own row of the thesis's table)."""
+    from .conftest import PROJECT
+    thesis = _numbers((shared_dir / "thesis" / "thesis.txt").read_text(errors="replace"))
+    table = claims.thesis_claims(PROJECT / "data" / "thesis_claims.csv").set_index("id")
+    tiers = claims.claim_tiers(PROJECT / "data" / "claim_tiers.csv")
+    assert set(tiers["id"]) == set(table.index)
+    stated = {}
+    for row in tiers.itertuples(index=False):
+        own = _numbers(" ".join(str(v) for v in table.loc[row.id]))
+        extra = sorted(_numbers(row.reason) - thesis - own)
+        if extra:
+            stated[row.id] = extra
+    assert not stated, f"tier reasons that state numbers the thesis does not print: {stated}"
+
+
+def test_number_pattern_reads_prose_numbers():
+    assert _numbers("8,000 trials, 0.5 mm, a1 = -1.7474, p1-p3 on a 6x4 map, Fig. 5.26.") == {
+        "8000", "0.5", "1.7474", "5.26"}
 
 def test_a_new_run_starts_its_records_afresh(project):
     """What a superseded run of a notebook recorded never reaches the next run's ledger."""

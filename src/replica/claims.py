@@ -23,7 +23,9 @@ Each claim also carries an *evidence tier* from ``data/claim_tiers.csv`` (the pr
 reading, kept beside the copy of the thesis's table): *experiment* (the thesis's experiment
 rerun and measured), *printed value* (a number of the thesis recomputed), *by construction*
 (true by how the replica was built), *calibrated* (a model parameter was chosen with this
-number in view) or *lenient rule* (passes only under a loose rule), with a one-line reason.
+number in view) or *lenient rule* (judged by a loose rule: the order-of-magnitude rule where
+the thesis gives no tolerance), with a one-line reason. A reason says what kind of evidence a
+claim has, not what the run measured (the values and notes carry that), so it cannot go stale.
 The headline count is the *experiment* tier's.
 
 The ledger goes to ``<root>/claims.csv`` and a generated summary, ``REPRODUCTION.md``.
