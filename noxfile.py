@@ -40,7 +40,7 @@ def reproduce(session):
     The beyond-the-thesis chapter's deep learners need the ``rl`` extra.
     """
     session.install("-e", ".[book,rl]")
-    session.run("python", "-m", "replica.reproduce", *session.posargs,
+    session.run("python", "-m", "replica.book.reproduce", *session.posargs,
                 env={"REPLICA_PROJECT_ROOT": os.getcwd()})
 
 
@@ -73,7 +73,7 @@ def book(session):
                       f"{session.posargs}")
     if mode != "full" and not no_run:
         session.install("-e", ".[book]")
-        session.run("python", "-m", "replica.reproduce", mode,
+        session.run("python", "-m", "replica.book.reproduce", mode,
                     env={"REPLICA_PROJECT_ROOT": os.getcwd()})
     else:
         # the site needs the ledger and the site tools only, not the simulation stack
@@ -86,7 +86,7 @@ def book(session):
     if check and not (shutil.which("chromium") and shutil.which("chromedriver")):
         session.run("apt-get", "install", "-y", "-q", "chromium", "chromium-driver",
                     external=True)
-    session.run("python", "-m", "replica.site", mode, *(["--check"] if check else []),
+    session.run("python", "-m", "replica.book.site", mode, *(["--check"] if check else []),
                 env={"REPLICA_PROJECT_ROOT": os.getcwd()})
 
 

@@ -19,7 +19,7 @@ from replica.experiments import _client, map_tasks
 def random_trials(job):
     """The trial log of ``trials`` random square trials from ``seed`` (the chapter's runner)."""
     from replica.agent import RandomPolicy, run_trials
-    from replica.zebra import PegInHoleEnv, Scene
+    from replica.tasks.zebra import PegInHoleEnv, Scene
     seed, trials = job
     env = PegInHoleEnv(Scene(peg="square"), timeout=20.0, seed=seed)
     return run_trials(env, None, RandomPolicy(env.n_actions), trials, seed=seed,

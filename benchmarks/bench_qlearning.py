@@ -10,8 +10,8 @@ runs (automata built beforehand) and the steps per second; nothing is asserted.
 
 import time
 
-from replica import gridworld
 from replica.experiments import ch3_automata as ch35
+from replica.tasks import gridworld
 
 
 def main():

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from replica.som import SOM, Phase
+from replica.learning.som import SOM, Phase
 
 STEPS = 1_500_000
 

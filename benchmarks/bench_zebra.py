@@ -16,7 +16,7 @@ import time
 import mujoco
 import numpy as np
 
-from replica.zebra import ControlParams, PegInHoleEnv, Scene
+from replica.tasks.zebra import ControlParams, PegInHoleEnv, Scene
 
 
 def run(peg: str, trials: int, rest_skip: bool = True):

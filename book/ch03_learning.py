@@ -11,8 +11,8 @@
 # training data: MSOM(2)). It is compared with a single *calibrated* SOM, a map trained on all
 # the data and labelled by hit counts.
 #
-# Everything runs from `replica`: the SOM (`replica.som`, trained by SOM_PAK 3.1's rules and
-# checked against real SOM_PAK runs), MSOM (`replica.msom`), the data (`replica.datasets`) and
+# Everything runs from `replica`: the SOM (`replica.learning.som`, trained by SOM_PAK 3.1's rules and
+# checked against real SOM_PAK runs), MSOM (`replica.learning.msom`), the data (`replica.datasets`) and
 # one function per thesis artifact in `replica.experiments.ch3`.
 #
 # **Modes.** `full` is the thesis's scale with 10 seeds per cell; `quick` the same scale with 3
@@ -27,11 +27,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-import replica.figures
-from replica import claims, plotting
+import replica.book.figures
+from replica.book import claims, plotting
 from replica.experiments import ch3
 
-run = replica.figures.begin(
+run = replica.book.figures.begin(
     "ch03_learning", mode=mode, seed=seed,
     params={"scale": ch3.scale(mode).__dict__, "schedule": ch3.SCHEDULE,
             "map_side": ch3.MAP_SIDE})
@@ -127,7 +127,7 @@ WHY["c3.2-sonar-onesom"] = (WHY["c3.2-sonar-msom-separate"] + "; the single 12x6
 # %%
 panels = ch3.figure_3_2()
 fig = plotting.class_densities_1d(panels)
-replica.figures.save(fig, "fig3.2")
+replica.book.figures.save(fig, "fig3.2")
 for p, v in panels.items():
     print(p, "boundaries", np.round(v["boundaries"], 3), f"Bayes error {100 * v['bayes_error']:.2f}%")
 
@@ -137,7 +137,7 @@ for p, v in panels.items():
 # %%
 f33 = ch3.figure_3_3_maps(mode, seed)
 fig = plotting.data_and_maps_2d(f33["X"], f33["y"], f33["maps"], seed=seed)
-replica.figures.save(fig, "fig3.3");
+replica.book.figures.save(fig, "fig3.3")
 
 # %% [markdown]
 # ## Table 3.1 — % test error on the two-class problems
@@ -149,14 +149,14 @@ replica.figures.save(fig, "fig3.3");
 # %%
 runs = ch3.table_3_1(mode, seed)
 t31 = ch3.summarise_table_3_1(runs, thesis)
-replica.figures.save(t31, "tab3.1");
+replica.book.figures.save(t31, "tab3.1")
 
 # %%
 # the thesis's own columns; its BP and LVQ columns are cited (t31's "BP cited", "LVQ cited")
 own31 = {m: {(p, int(d)): ch3.cited_table_3_1(thesis, m, p, int(d))
              for p, d in zip(t31.problem, t31.d)} for m in ("One SOM", "MSOM(1)", "MSOM(2)")}
 fig = plotting.table_3_1_errors(t31, own31)
-replica.figures.save(fig, "tab3.1");
+replica.book.figures.save(fig, "tab3.1")
 
 # %% [markdown]
 # ### Claims of Table 3.1
@@ -195,7 +195,7 @@ for cid, (value, text) in ch3.table_3_1_order_claims(runs, thesis).items():
 
 # %%
 sens = ch3.schedule_sensitivity(mode, seed)
-replica.figures.save(sens, "ch3.2-schedule-sensitivity")
+replica.book.figures.save(sens, "ch3.2-schedule-sensitivity")
 
 
 def schedule_note(cid, problem, split, method):
@@ -229,7 +229,7 @@ sonar_tab = ch3.summarise(sonar_runs, ["split", "method"], "accuracy")
 sonar_ids = {"MSOM separate": "c3.2-sonar-msom-separate", "MSOM joint": "c3.2-sonar-msom-joint",
              "One SOM 12x6": "c3.2-sonar-onesom"}
 sonar_tab["thesis"] = [float(thesis.loc[sonar_ids[m], "thesis"]) for m in sonar_tab["method"]]
-replica.figures.save(sonar_tab, "sonar")
+replica.book.figures.save(sonar_tab, "sonar")
 by = sonar_tab.set_index(["split", "method"])
 for method, cid in sonar_ids.items():
     r, alt = by.loc[("aspect-angle", method)], by.loc[("random halves", method)]
@@ -258,7 +258,7 @@ for m, units in (("Single SOM", 100), ("Multiple SOM", 99)):
                  "source": f"replica, mean of {int(vs.loc[m, 'n'])} seeds (sd {vs.loc[m, 'std']:.2f})"})
 t32 = pd.DataFrame(rows)
 t32["thesis"] = [*(v for _, _, v in ch3.ROBINSON_1989), 56, 36, 52]
-replica.figures.save(t32, "tab3.2")
+replica.book.figures.save(t32, "tab3.2")
 claims.record("c3.2-vowel-msom", round(float(vs.loc["Multiple SOM", "mean"]), 3),
               note=f"11 maps of 3x3, joint labelling; mean of {int(vs.loc['Multiple SOM', 'n'])} seeds, "
               f"sd {vs.loc['Multiple SOM', 'std']:.2f}; "
@@ -290,8 +290,8 @@ claims.record("c3.2-vowel-nn", round(nn, 3), note="1-NN on the standard split, c
 # symbol-to-action policy, found by exhaustive search over all $8^6$ (or $8^4$) policies.
 
 # %%
-from replica import gridworld
 from replica.experiments import ch3_automata as ch35
+from replica.tasks import gridworld
 
 sc35 = ch35.scale(mode)
 maps = gridworld.load_mappings()
@@ -302,7 +302,7 @@ display(claims.assume(
     "two regions on opposite sides of the goal (8 regions), no symmetry of the square, no "
     "fixed symbol-to-action policy averaging under half the 100-step cap, and a minimized "
     "topology FSA that tells the two regions of every symbol apart; among the nearest-site "
-    "layouts of a seeded search (replica.gridworld_design.design_mapping2) with these "
+    "layouts of a seeded search (replica.tasks.gridworld_design.design_mapping2) with these "
     "properties, the one on which the best fixed policy needs the most steps.",
     "The temperature of Eq. 3.18 falls once per trial; the learning rate of Eq. 3.16 uses the "
     "count of updates of the pair so far (1 at the first).",
@@ -332,7 +332,7 @@ ax.set_xticks(range(8), [f"{a}\nQ={q:g}" for a, q in zip(b.action[:8], b.Q[:8])]
 ax.set_ylabel("probability of the action")
 ax.legend(fontsize=8)
 fig.tight_layout()
-replica.figures.save(fig, "fig3.5");
+replica.book.figures.save(fig, "fig3.5")
 
 # %% [markdown]
 # ## Figs. 3.6 and 3.7 — the example walk and the two sensor mappings
@@ -342,11 +342,11 @@ walk = ch35.figure_3_6_walk(maps)
 fig, ax = plt.subplots(figsize=(4.2, 4.2))
 plotting.sensor_mapping(ax, walk["mapping"], walk["cells"],
                         title="readings: " + " ".join(walk["readings"]))
-replica.figures.save(fig, "fig3.6")
+replica.book.figures.save(fig, "fig3.6")
 fig, axes = plt.subplots(1, 2, figsize=(8.4, 4.4))
 for ax, (name, m) in zip(axes, maps.items()):
     plotting.sensor_mapping(ax, m, title=f"{name}: {m.n_regions} regions, {m.n_symbols} symbols")
-replica.figures.save(fig, "fig3.7")
+replica.book.figures.save(fig, "fig3.7")
 claims.record("c3.5-grid-cells", maps["mapping1"].n_cells, note="11x11 grid, goal excluded")
 claims.record("c3.5-map1-regions", maps["mapping1"].n_regions,
               note="8-connected regions of the designed mapping 1")
@@ -364,7 +364,7 @@ for fid, name in (("fig3.8", "mapping1"), ("fig3.9", "mapping2")):
     t["min"].draw(ax, layout="shell")
     ax.set_title(f"{name}: minimized topology FSA, {t['min'].n_states} states, "
                  f"{t['min'].n_transitions} transitions", fontsize=9)
-    replica.figures.save(fig, fid)
+    replica.book.figures.save(fig, fid)
     print(name, "topology NFA", t["nfa"].n_states, "states /", t["nfa"].n_transitions,
           "transitions; DFA", t["dfa"].n_states, "/", t["dfa"].n_transitions, "; minimal",
           t["min"].n_states, "/", t["min"].n_transitions)
@@ -384,7 +384,7 @@ for ax, (name, d) in zip(axes, fsas.items()):
     ax.set_ylabel("MSE (summed over outputs)")
     ax.legend()
 fig.tight_layout()
-replica.figures.save(fig, "ch3.5-elman-mse")
+replica.book.figures.save(fig, "ch3.5-elman-mse")
 for fid, name in (("fig3.12", "mapping1"), ("fig3.15", "mapping2")):
     ex = fsas[name][ch35.ELMAN[name]["intervals"]]
     fig, ax = plt.subplots(figsize=(7, 7))
@@ -392,7 +392,7 @@ for fid, name in (("fig3.12", "mapping1"), ("fig3.15", "mapping2")):
     ax.set_title(f"{name}: minimized FSA from the Elman network, {ex.n_intervals} intervals: "
                  f"{ex.minimal.n_states} states, {ex.minimal.n_transitions} transitions",
                  fontsize=9)
-    replica.figures.save(fig, fid)
+    replica.book.figures.save(fig, fid)
 key = {"mapping1": "elman1", "mapping2": "elman2"}
 for name, ex in ((n, fsas[n][ch35.ELMAN[n]["intervals"]]) for n in maps):
     k = key[name]
@@ -435,7 +435,7 @@ def curve_figure(fid, panels):
     for ax, (k, title) in zip(axes[0], panels):
         plotting.learning_curves(ax, curves[k], references=refs[k[0]], title=title)
     fig.tight_layout()
-    replica.figures.save(fig, fid)
+    replica.book.figures.save(fig, fid)
 
 
 curve_figure("fig3.10", [(("mapping1", "symbol"), "mapping 1, current symbol"),
@@ -468,9 +468,9 @@ cond_tab = (cond_runs.groupby(["mapping", "condition"], sort=False)
             .agg(states=("states", "first"), last100=("last100", "mean"),
                  last100_sd=("last100", "std"), greedy=("greedy", "mean"),
                  greedy_sd=("greedy", "std"), seeds=("seed", "count")).reset_index())
-replica.figures.save(cond_tab, "ch3.5-conditions")
+replica.book.figures.save(cond_tab, "ch3.5-conditions")
 sizes = ch35.automaton_sizes(maps, fsas, mode, seed)
-replica.figures.save(sizes, "ch3.5-automata")
+replica.book.figures.save(sizes, "ch3.5-automata")
 display(cond_tab.round(1))
 
 # %% [markdown]

@@ -9,7 +9,7 @@
 # counts identifies the state of new samples, degrades gracefully when the clearance or the
 # friction change, and adapts when retrained.
 #
-# The contact model is `replica.peg2d`, the map `replica.som`, the experiments
+# The contact model is `replica.tasks.peg2d`, the map `replica.learning.som`, the experiments
 # `replica.experiments.ch4`.
 
 # %% tags=["parameters"]
@@ -21,11 +21,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-import replica.figures
-from replica import claims, peg2d, plotting
+import replica.book.figures
+from replica.book import claims, plotting
 from replica.experiments import ch4
+from replica.tasks import peg2d
 
-run = replica.figures.begin("ch04_contact", mode=mode, seed=seed,
+run = replica.book.figures.begin("ch04_contact", mode=mode, seed=seed,
                             params={"scale": ch4.scale(mode).__dict__})
 thesis = claims.thesis_claims().set_index("id")
 task = peg2d.PegHole(clearance=0.01)
@@ -34,7 +35,7 @@ print(f"mode={mode} seed={seed}")
 # %% tags=["remove-input"]
 display(claims.assume(
     "Fig. 4.2 is not printed: the six contact states are read from Sect. 4.3 and the contact "
-    "constraints of Sect. 4.5 (replica.peg2d's docstring gives each construction).",
+    "constraints of Sect. 4.5 (replica.tasks.peg2d's docstring gives each construction).",
     "Lengths are in peg widths (peg 1 x 2); the torque is that of the unit-normalised force "
     "about the sensor, counter-clockwise positive; the angle input is the tilt in radians.",
     "Configurations are uniform over each state's free parameters (tilt, and the position "
@@ -61,8 +62,8 @@ WHY_P1P4 = ("the angle input does separate p1 from p4*, but without it they shar
 # ## Figs. 4.1 and 4.2 — contacts during an insertion and the six contact states
 
 # %%
-replica.figures.save(peg2d.figure_4_1(task), "fig4.1")
-replica.figures.save(peg2d.figure_4_2(task), "fig4.2");
+replica.book.figures.save(ch4.figure_4_1(task), "fig4.1")
+replica.book.figures.save(ch4.figure_4_2(task), "fig4.2")
 
 # %% [markdown]
 # ## Frictionless simulation (Sect. 4.3.1)
@@ -72,13 +73,13 @@ replica.figures.save(peg2d.figure_4_2(task), "fig4.2");
 
 # %%
 m3 = ch4.frictionless_map(["p1", "p2", "p3"], False, mode, seed)
-replica.figures.save(plotting.activation_panels(m3["som"], m3["states"], m3["mean_activation"],
+replica.book.figures.save(plotting.activation_panels(m3["som"], m3["states"], m3["mean_activation"],
                                                 ncols=3), "fig4.3")
 for fid, tau in (("fig4.4", 0.7), ("fig4.5", 0.5)):
     fig, ax = plt.subplots(figsize=(6, 3.6))
     plotting.region_map(ax, m3["som"], m3["states"], m3["mean_activation"] > tau,
                         title=f"regions, tau = {tau}")
-    replica.figures.save(fig, fid)
+    replica.book.figures.save(fig, fid)
 claims.record("c4.3-qe-frictionless", round(m3["qe"], 4),
               note="mean distance of the 10,000 training samples to their winners")
 print("quantization error", round(m3["qe"], 4))
@@ -88,14 +89,14 @@ print("quantization error", round(m3["qe"], 4))
 
 # %%
 maps4 = {a: ch4.frictionless_map(["p1", "p2", "p3", "p4"], a, mode, seed) for a in (False, True)}
-replica.figures.save(plotting.activation_panels(maps4[False]["som"], maps4[False]["states"],
+replica.book.figures.save(plotting.activation_panels(maps4[False]["som"], maps4[False]["states"],
                                                 maps4[False]["mean_activation"]), "fig4.6")
-replica.figures.save(plotting.activation_panels(maps4[True]["som"], maps4[True]["states"],
+replica.book.figures.save(plotting.activation_panels(maps4[True]["som"], maps4[True]["states"],
                                                 maps4[True]["mean_activation"]), "fig4.7")
 fig, ax = plt.subplots(figsize=(6, 3.6))
 plotting.region_map(ax, maps4[True]["som"], maps4[True]["states"],
                     maps4[True]["mean_activation"] > 0.55, title="regions with the angle, tau = 0.55")
-replica.figures.save(fig, "fig4.8")
+replica.book.figures.save(fig, "fig4.8")
 ov = {a: np.mean([ch4.winner_overlap(m["som"], m["X"], m["y"], p, q)
                   for p, q in (("p1", "p4*"), ("p1*", "p4"))]) for a, m in maps4.items()}
 claims.record("c4.3-order-p1p4-ambiguous", bool(ov[False] > 0.3 and ov[True] < 0.5 * ov[False]),
@@ -105,14 +106,14 @@ print("overlap p1-p4*", {k: round(v, 3) for k, v in ov.items()})
 
 # %%
 maps6 = {a: ch4.frictionless_map(list(peg2d.STATES), a, mode, seed) for a in (False, True)}
-replica.figures.save(plotting.activation_panels(maps6[False]["som"], maps6[False]["states"],
+replica.book.figures.save(plotting.activation_panels(maps6[False]["som"], maps6[False]["states"],
                                                 maps6[False]["mean_activation"], ncols=6), "fig4.9")
-replica.figures.save(plotting.activation_panels(maps6[True]["som"], maps6[True]["states"],
+replica.book.figures.save(plotting.activation_panels(maps6[True]["som"], maps6[True]["states"],
                                                 maps6[True]["mean_activation"], ncols=6), "fig4.10")
 fig, ax = plt.subplots(figsize=(6.5, 3.6))
 plotting.region_map(ax, maps6[True]["som"], maps6[True]["states"],
                     maps6[True]["mean_activation"] > 0.6, title="regions with the angle, tau = 0.6")
-replica.figures.save(fig, "fig4.11")
+replica.book.figures.save(fig, "fig4.11")
 pairs = [("p1", "p4*"), ("p1*", "p4"), ("p2", "p5*"), ("p2*", "p5"), ("p6", "p6*")]
 pd.DataFrame([{"pair": f"{p}/{q}", **{("forces only" if not a else "with angle"):
                ch4.winner_overlap(m["som"], m["X"], m["y"], p, q) for a, m in maps6.items()}}
@@ -133,15 +134,15 @@ titles = {"tab4.1": "mu 0.2, clearance 1%", "tab4.2": "clearance 0.2%", "tab4.3"
           "tab4.10": "retrained at mu 0.8, 20,000 steps",
           "tab4.11": "collective output, mu 0.8, sigma 0.2"}
 for t, title in titles.items():
-    replica.figures.save(fr["mean"][t].round(2).reset_index(), t)
+    replica.book.figures.save(fr["mean"][t].round(2).reset_index(), t)
     fig = plotting.table_figure(fr["mean"][t], title=f"{t}: {title} (% of each true state; "
                                 f"mean ± sd of {len(fr['seeds'])} seeds)", sd=fr["sd"][t])
-    replica.figures.save(fig, t)
-replica.figures.save(fr["first"]["p6_outputs"], "tab4.12")
+    replica.book.figures.save(fig, t)
+replica.book.figures.save(fr["first"]["p6_outputs"], "tab4.12")
 fig, ax = plt.subplots(figsize=(7, 4.2))
 plotting.umatrix_labels(ax, fr["first"]["som"], title="U-matrix, mu 0.2, clearance 1% "
                         "(first and second labels; dots: unlabelled)")
-replica.figures.save(fig, "fig4.13")
+replica.book.figures.save(fig, "fig4.13")
 fr["mean"]["tab4.1"].round(1)
 
 # %%
@@ -150,7 +151,7 @@ summary = rt.groupby("table", sort=False).agg(right=("right", "mean"), right_sd=
                                               unknown=("unknown", "mean"),
                                               unknown_sd=("unknown", "std"),
                                               mu=("mu", "first"), clearance=("clearance", "first"))
-replica.figures.save(summary.reset_index(), "ch4.3-rates")
+replica.book.figures.save(summary.reset_index(), "ch4.3-rates")
 
 
 def cell(table, what="right"):
@@ -169,7 +170,7 @@ plotting.thesis_vs_replica(ax, [0.2, 0.5, 1, 2], [cell(t)[0] for t in cl], [cell
 ax.set_xlabel("clearance (%)")
 ax.set_ylabel("% correct")
 ax.legend(fontsize=8)
-replica.figures.save(fig, "fig4.14")
+replica.book.figures.save(fig, "fig4.14")
 fig, ax = plt.subplots(figsize=(5, 3.4))
 mus = ["tab4.5", "tab4.1", "tab4.6", "tab4.7"]
 plotting.thesis_vs_replica(ax, [0.1, 0.2, 0.4, 0.8], [cell(t)[0] for t in mus],
@@ -183,7 +184,7 @@ plotting.thesis_vs_replica(ax, [0.1, 0.2, 0.4, 0.8], [cell(t, "unknown")[0] for 
 ax.set_xlabel("friction coefficient")
 ax.set_ylabel("%")
 ax.legend(fontsize=8)
-replica.figures.save(fig, "fig4.15")
+replica.book.figures.save(fig, "fig4.15")
 rc = fr["retrain"].groupby("steps").agg(right=("right", "mean"), sd=("right", "std")).reset_index()
 fig, ax = plt.subplots(figsize=(5, 3.4))
 ax.errorbar(rc.steps, rc.right, yerr=rc.sd, fmt="o-", capsize=3, label="retrained map")
@@ -193,7 +194,7 @@ ax.axhline(cell("tab4.9")[0], ls="--", color="0.4", label=f"new map ({cell('tab4
 ax.set_xlabel("retraining steps at mu = 0.8")
 ax.set_ylabel("% correct")
 ax.legend(fontsize=8)
-replica.figures.save(fig, "fig4.16");
+replica.book.figures.save(fig, "fig4.16")
 
 # %% [markdown]
 # ### Claims of Sects. 4.3.2-4.3.5
@@ -271,13 +272,14 @@ claims.record("c4.3-order-collective-no-unknown",
 # of Fig. 4.34 is generated from them by small single-variable motions.
 
 # %%
-from replica import qualitative as q
 from replica.experiments import ch4_planner as ch45
+from replica.experiments import ch4_qualitative as qf
+from replica.tasks import qualitative as q
 
 display(claims.assume("Sect. 4.5: the regions S0-S6 are not printed; they are reconstructed from the "
-              "text and Table 4.14 (replica.qualitative's docstring). The plans of Figs. 4.35 "
+              "text and Table 4.14 (replica.tasks.qualitative's docstring). The plans of Figs. 4.35 "
               "and 4.39 are not printed either; they are read from Sects. 4.5.2-4.5.5 "
-              "(replica.qualitative_plan's docstring)."))
+              "(replica.tasks.qualitative.plan's docstring)."))
 display(claims.assume("Sect. 4.5 prints no dimension of the planner's task: the peg is 1 x 2 (Sect. "
               "4.3's 'the height of the peg is twice its width') in a hole of width 1.1 (9.1% "
               "clearance, the replica's choice; Sect. 4.3's 1% is the only clearance the chapter "
@@ -292,11 +294,11 @@ display(claims.assume("Sect. 4.5 does not bound a run's length: a simulated run 
               "left side of the hole at the beginning'); table ch4.5-sensitivity gives the c4.5 "
               "claims' quantities for other clearances and caps."))
 task = ch45.TASK
-replica.figures.save(q.figure_4_31(task), "fig4.31")
-replica.figures.save(q.figure_4_32(task), "fig4.32")
-replica.figures.save(q.figure_4_33(task), "fig4.33")
+replica.book.figures.save(qf.figure_4_31(task), "fig4.31")
+replica.book.figures.save(qf.figure_4_32(task), "fig4.32")
+replica.book.figures.save(qf.figure_4_33(task), "fig4.33")
 graph = q.state_graph(task)
-replica.figures.save(q.figure_4_34(graph), "fig4.34")
+replica.book.figures.save(qf.figure_4_34(graph), "fig4.34")
 t413_all = pd.DataFrame(q.table_4_13(task)).T  # over the whole configuration space
 
 
@@ -308,7 +310,7 @@ def hole_signs(v, c):
 
 t413 = pd.DataFrame({c: {v: hole_signs(v, c) for v in ("x", "y", "alpha")}
                      for c in t413_all.columns}).loc[["x", "y", "alpha"]]
-replica.figures.save(pd.concat({"inside the hole (S4-S6)": t413, "everywhere": t413_all,
+replica.book.figures.save(pd.concat({"inside the hole (S4-S6)": t413, "everywhere": t413_all,
                                 "printed": pd.DataFrame(q.PRINTED_TABLE_4_13).T}).reset_index(),
                      "tab4.13")
 print("state graph:", graph.number_of_nodes(), "states,", graph.number_of_edges(), "transitions")
@@ -341,20 +343,20 @@ claims.record("c4.5-backstep", "sqrt(Wh^2-Wp^2)" if bs["formula_holds"] else f"{
 # ### Fig. 4.35 and 4.36: the position-based plan and a simulation without uncertainty
 
 # %%
-from replica.qualitative_plan import PERCEPTION_PLAN, POSITION_PLAN
+from replica.tasks.qualitative.plan import PERCEPTION_PLAN, POSITION_PLAN
 
 plan_tab = pd.DataFrame([{"state": k, "action": v.label} for k, v in POSITION_PLAN.items()])
-replica.figures.save(plotting.table_figure(plan_tab.set_index("state"), fmt="{}",
+replica.book.figures.save(plotting.table_figure(plan_tab.set_index("state"), fmt="{}",
                                            title="position-based plan (Fig. 4.35, read from the text)"),
                      "fig4.35")
 search = ch45.sequence_search(task)
-replica.figures.save(search.drop(columns="result"), "ch4.5-sequences")
+replica.book.figures.save(search.drop(columns="result"), "ch4.5-sequences")
 best = ch45.example_run(search)  # the inserting run whose loop count is nearest the thesis's 6
 res = best.result
-fig = q.figure_4_36(task, res, n_snapshots=8,
+fig = qf.figure_4_36(task, res, n_snapshots=8,
                     title=f"alpha0 = {best.alpha:.2f} rad, BackStep {best.backstep_fraction:.2f} "
                     f"of the bound: {best.actions} actions")
-replica.figures.save(fig, "fig4.36")
+replica.book.figures.save(fig, "fig4.36")
 print(res.sequence())
 
 # %% [markdown]
@@ -366,19 +368,19 @@ print(res.sequence())
 # 4.14). A 10×10 map is trained, labelled and tested on three sets of 2,100 readings.
 
 # %%
-from replica import qualitative_sensor as qs
+from replica.tasks.qualitative import sensor as qs
 
 display(claims.assume("Sect. 4.5.4 gives neither the clearance, the map's lattice nor its schedule: "
               "clearance 1%, hexagonal bubble 10x10, 20 epochs (1/11 ordering, alpha 0.2, "
               "radius 10; tuning alpha 0.04, radius 3); the torque is taken about the sensor "
               "at the middle of the top edge; reactions uniform in [0, 5] kgf."))
-replica.figures.save(qs.figure_4_37(qs.ForceSensor()), "fig4.37")
-replica.figures.save(qs.table_4_14(), "tab4.14")
+replica.book.figures.save(qf.figure_4_37(qs.ForceSensor()), "fig4.37")
+replica.book.figures.save(qs.table_4_14(), "tab4.14")
 t415 = ch4.table_4_15(mode, seed)
 t415_2 = ch4.table_4_15(mode, seed, min_reaction=2.0)
-replica.figures.save(qs.figure_4_38(t415["first"]["som"]), "fig4.38")
-replica.figures.save(t415["mean"].round(2).reset_index(), "tab4.15")
-replica.figures.save(plotting.table_figure(
+replica.book.figures.save(qf.figure_4_38(t415["first"]["som"]), "fig4.38")
+replica.book.figures.save(t415["mean"].round(2).reset_index(), "tab4.15")
+replica.book.figures.save(plotting.table_figure(
     t415["mean"], title=f"tab4.15: 10x10 map, reactions 0-5 kgf (mean ± sd of "
     f"{len(t415['accuracy'])} seeds)", sd=t415["sd"]), "tab4.15")
 WHY415 = ("with reactions drawn from 0 kgf, a contact with a small reaction reads almost like "
@@ -401,19 +403,19 @@ pd.concat({"reactions 0-5 kgf": t415["mean"], "reactions 2-5 kgf": t415_2["mean"
 # %%
 pplan = pd.DataFrame([{"perception state": k, "positional states": ", ".join(q.TABLE_4_14[k]),
                        "action": v.label} for k, v in PERCEPTION_PLAN.items()])
-replica.figures.save(plotting.table_figure(pplan.set_index("perception state"), fmt="{}",
+replica.book.figures.save(plotting.table_figure(pplan.set_index("perception state"), fmt="{}",
                                            title="perception-based plan (Fig. 4.39)"), "fig4.39")
 comp = ch45.plan_comparison(mode, seed)
 ctab = comp.groupby(["plan", "left_of_hole", "error"]).agg(
     success=("success", "mean"), actions=("actions", "mean"), runs=("success", "size"))
-replica.figures.save(ctab.reset_index(), "ch4.5-plans")
+replica.book.figures.save(ctab.reset_index(), "ch4.5-plans")
 sensor, som = ch45.perception_map(task, mode, seed)
 prun, rd = ch45.perception_run(task, q.Pose(-2.0, 1.0, best.alpha), sensor, som,
                                backstep=best.backstep_fraction * q.max_backstep(task),
                                initial_left=2 * task.Wh + 0.0123, random_state=seed)
-fig = qs.figure_4_40(rd, title=f"perception-based run: {prun.outcome}, {len(prun.actions)} "
+fig = qf.figure_4_40(rd, title=f"perception-based run: {prun.outcome}, {len(prun.actions)} "
                      f"actions; the readings the plan sensed (reactions 2-5 kgf)")
-replica.figures.save(fig, "fig4.40");
+replica.book.figures.save(fig, "fig4.40")
 
 # %% [markdown]
 # ### The choices the text leaves open: clearance, the cap on a run, the starts
@@ -432,7 +434,7 @@ replica.figures.save(fig, "fig4.40");
 
 # %%
 sens = ch45.sensitivity(mode, seed)
-replica.figures.save(sens, "ch4.5-sensitivity")
+replica.book.figures.save(sens, "ch4.5-sensitivity")
 here = sens[np.isclose(sens["clearance (%)"], round(100 * ch45.clearance_of(task), 2))]
 top = sens[sens.cap == sens.cap.max()]
 
@@ -549,7 +551,7 @@ claims.ledger_markdown(ledger, ("c4.3", "c4.5"))
 # The thesis monitored real insertions of tools, by an ABB IRB 2000 arm, into the tool exchanger
 # of a machining centre and into the clamps of a tool pallet, each clamp with two flexible claws
 # that must yield for the tool to seat. Those recordings are lost. **What follows is a
-# simulation, not the thesis's data**: `replica.fms` builds a MuJoCo clamp with two spring-loaded
+# simulation, not the thesis's data**: `replica.tasks.fms` builds a MuJoCo clamp with two spring-loaded
 # hinged claws, a round tool flange with a notch on its +y side, and a wrist carried by a stiff
 # position servo with a six-axis force/torque sensor read through the Zebra cell's sensor chain
 # (noise, 10-bit converter, 4 Hz Butterworth filter at 140 Hz). Its docstring says what stands
@@ -560,11 +562,11 @@ claims.ledger_markdown(ledger, ("c4.3", "c4.5"))
 # Sect. 4.4 (`replica.experiments.ch4_fms`).
 
 # %%
-from replica import fms
 from replica.experiments import ch4_fms
+from replica.tasks import fms
 
 display(claims.assume(
-    "Sect. 4.4 (FMS): the insertions are simulated (replica.fms), not the thesis's recordings; "
+    "Sect. 4.4 (FMS): the insertions are simulated (replica.tasks.fms), not the thesis's recordings; "
     "geometry, springs, masses, speeds and thresholds are this model's choices (fms module "
     "docstring).",
     "Sect. 4.4: OZ is the approach axis, OY left-right, OX up-down (gravity along -x); the "
@@ -594,8 +596,8 @@ display(claims.assume(
 
 # %%
 sig = ch4_fms.figure_4_23(mode, seed)
-replica.figures.save(plotting.insertion_signals(
-    sig, suptitle="machining centre (simulated): filtered signals, weight included"), "fig4.23");
+replica.book.figures.save(plotting.insertion_signals(
+    sig, suptitle="machining centre (simulated): filtered signals, weight included"), "fig4.23")
 
 # %% [markdown]
 # ### Figs. 4.24 and 4.25: the 14×8 map of the machining centre
@@ -608,14 +610,14 @@ replica.figures.save(plotting.insertion_signals(
 mc = ch4_fms.machining_centre(mode, seed)
 som14 = mc["som"]
 patterns = {lab: ch4_fms.summed_activation(som14, r) for lab, r in mc["examples"].items()}
-replica.figures.save(plotting.activation_trajectories(
+replica.book.figures.save(plotting.activation_trajectories(
     som14, patterns, suptitle="14x8 map, machining centre: summed activation and winners"),
     "fig4.24")
 fig, ax = plt.subplots(figsize=(6.5, 3.2))
 plotting.map_partition(ax, som14, mc["classes"], mc["unit_class"],
                        dangerous=[c for c in mc["classes"] if c not in ("0", "B", "E")],
                        title="14x8 partition (dark: the thesis's incorrect insertions)")
-replica.figures.save(fig, "fig4.25")
+replica.book.figures.save(fig, "fig4.25")
 ordered, step = ch4_fms.progression(mc["centroids"])
 WHY44 = {}
 claims.record("c4.4-order-offset-continuous", ordered, why=WHY44,
@@ -641,14 +643,14 @@ for size, (fa, fp) in {"11x9": ("fig4.26", "fig4.27"), "22x15": ("fig4.29", "fig
     mp = pal["maps"][size]
     pats = {lab: ch4_fms.summed_activation(mp["som"], pal["examples"][lab])
             for lab in sorted(pal["examples"], key=float)}
-    replica.figures.save(plotting.activation_trajectories(
+    replica.book.figures.save(plotting.activation_trajectories(
         mp["som"], pats, ncols=3, suptitle=f"{size} map, pallet: summed activation and winners "
         "(+2 mm not in training)"), fa)
     fig, ax = plt.subplots(figsize=(0.3 * mp["som"].xdim + 3.2, 0.26 * mp["som"].ydim + 0.8))
     plotting.map_partition(ax, mp["som"], mp["classes"], mp["unit_class"], dangerous=dangerous,
                            title=f"{size} partition; offsets without a region: "
                            f"{mp['merged'] or 'none'}")
-    replica.figures.save(fig, fp)
+    replica.book.figures.save(fig, fp)
 pal["seated"].rename("share of seated insertions").to_frame().T
 
 # %% [markdown]
@@ -659,8 +661,8 @@ pal["seated"].rename("share of seated insertions").to_frame().T
 # %%
 after = (1, 3, 6, 12)
 frames = ch4_fms.snapshots(pal["maps"]["11x9"]["som"], pal["snapshot_runs"], after)
-replica.figures.save(plotting.activation_snapshots(
-    pal["maps"]["11x9"]["som"], frames, after, suptitle="11x9 map, pallet: snapshots"), "fig4.28");
+replica.book.figures.save(plotting.activation_snapshots(
+    pal["maps"]["11x9"]["som"], frames, after, suptitle="11x9 map, pallet: snapshots"), "fig4.28")
 
 # %% [markdown]
 # ### Resolution, early detection and the unknown-state warning
@@ -675,7 +677,7 @@ replica.figures.save(plotting.activation_snapshots(
 
 # %%
 per = pr["per_seed"]
-replica.figures.save(per, "ch4.4-seeds")
+replica.book.figures.save(per, "ch4.4-seeds")
 n_off = pr["n_offsets"]
 res = (per["owned 22x15"] == n_off) & (per["owned 11x9"] < n_off)
 if res.mean() <= 0.5:
@@ -725,8 +727,8 @@ claims.record("c4.4-order-unknown-state", bool(unk.all()), why=WHY44,
 # 0 mm". Then the unknown-state shares of every condition tested.
 
 # %%
-replica.figures.save(pal["detection"].round(3), "ch4.4-detection")
-replica.figures.save(pal["unknown"].round(2), "ch4.4-unknown")
+replica.book.figures.save(pal["detection"].round(3), "ch4.4-detection")
+replica.book.figures.save(pal["unknown"].round(2), "ch4.4-unknown")
 pal["detection"].round(2)
 
 # %%

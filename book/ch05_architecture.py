@@ -3,7 +3,7 @@
 #
 # The thesis ran chapter 5 on a real Zebra ZERO arm with a wrist force/torque sensor, inserting
 # wooden pegs into chamferless holes of a resin platform. The replica runs it on a MuJoCo model
-# of that cell, `replica.zebra`: the arm (Appendix A), the sensor sampled at 140 Hz through a
+# of that cell, `replica.tasks.zebra`: the arm (Appendix A), the sensor sampled at 140 Hz through a
 # 10-bit converter, the 4 Hz Butterworth filter and the weight compensation (Sect. 5.2.3),
 # Cartesian control through the Jacobian, the guarded and compliant motions and the
 # sense-act-pause cycle of Sect. 5.3. The model's sources and estimates are listed in
@@ -23,13 +23,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-import replica.figures
-from replica import claims, plotting
+import replica.book.figures
+from replica.book import claims, plotting
 from replica.experiments import ch5, ch5_cell
 from replica.experiments import ch5_diagnostics as diag
-from replica.zebra import KGF, ControlParams, Scene, render
+from replica.tasks.zebra import KGF, ControlParams, Scene, render
 
-run = replica.figures.begin("ch05_architecture", mode=mode, seed=seed,
+run = replica.book.figures.begin("ch05_architecture", mode=mode, seed=seed,
                             params={"cell": ch5_cell.scale(mode).__dict__})
 thesis = claims.thesis_claims().set_index("id")
 control = ControlParams()
@@ -74,7 +74,7 @@ WHY = {
 
 # %%
 eq = ch5_cell.eq_5_1_table()
-replica.figures.save(eq, "eq5.1")
+replica.book.figures.save(eq, "eq5.1")
 claims.record("c5.2-butter-b", " ".join(f"{v:.4f}" for v in eq[eq.coefficient.str[0] == "b"]
                                         .designed), note="scipy.signal.butter(2, 4, fs=140), "
               "rounded to 4 decimals", why=WHY)
@@ -110,7 +110,7 @@ axes[1].set_ylabel("torque (kgf cm)")
 axes[1].set_xlabel("time (s)")
 axes[0].set_title(f"corr(Fx, My) = {corr['Fx-My']:.2f}, corr(Fy, Mx) = {corr['Fy-Mx']:.2f} "
                   f"({corr['samples']} contact samples)")
-replica.figures.save(fig, "fig5.5")
+replica.book.figures.save(fig, "fig5.5")
 claims.record("c5.2-corr-fx-my", round(corr["Fx-My"], 3),
               note=f"filtered signals of the typical insertion, {corr['samples']} samples in "
               "contact", why=WHY)
@@ -126,7 +126,7 @@ claims.record("c5.2-corr-fy-mx", round(corr["Fy-Mx"], 3),
 
 # %%
 survey = ch5_cell.correlation_survey(mode, seed)
-replica.figures.save(ch5_cell.in_reader_units(survey), "ch5.2-correlations")
+replica.book.figures.save(ch5_cell.in_reader_units(survey), "ch5.2-correlations")
 survey.groupby("peg")[["Fx-My", "Fy-Mx", "Fz-Mx", "Fz-My"]].agg(["mean", "min", "max"]).round(3)
 
 # %% [markdown]
@@ -148,7 +148,7 @@ for fid, col, label in (("fig5.6", "raw_Fz", "raw"), ("fig5.7", "Fz", "filtered"
     a1.set_xlabel("frequency (Hz)")
     a1.set_ylabel("PSD (N$^2$/Hz)")
     fig.tight_layout()
-    replica.figures.save(fig, fid)
+    replica.book.figures.save(fig, fid)
 band = psd.freq > 20
 print(f"above 20 Hz the filter removes {10 * np.log10(psd.raw[band].sum() / psd.filtered[band].sum()):.1f} dB")
 
@@ -160,7 +160,7 @@ print(f"above 20 Hz the filter removes {10 * np.log10(psd.raw[band].sum() / psd.
 
 # %%
 filtered, filters = ch5_cell.filter_comparison(trace, "Fz")
-replica.figures.save(filters, "ch5.2-filters")
+replica.book.figures.save(filters, "ch5.2-filters")
 fig, ax = plt.subplots(figsize=(8, 3))
 view = filtered[(filtered.time > 0.8) & (filtered.time < 3.3)]
 for col, style in (("raw", dict(color="0.75", lw=0.8)), ("true", dict(color="k", lw=0.8)),
@@ -169,7 +169,7 @@ for col, style in (("raw", dict(color="0.75", lw=0.8)), ("true", dict(color="k",
 ax.set_xlabel("time (s)")
 ax.set_ylabel("Fz (kgf)")
 ax.legend(ncol=4, fontsize=8)
-replica.figures.save(fig, "ch5.2-filters");
+replica.book.figures.save(fig, "ch5.2-filters")
 
 # %% [markdown]
 # ## How far off the hole the peg is still caught
@@ -189,7 +189,7 @@ replica.figures.save(fig, "ch5.2-filters");
 
 # %%
 capture = ch5_cell.capture_sensitivity(mode, seed)
-replica.figures.save(capture, "ch5.3-capture", show=False)
+replica.book.figures.save(capture, "ch5.3-capture", show=False)
 display(capture.assign(edge_break=1e3 * capture.edge_break,
                        tangential_gain=1e3 * capture.tangential_gain)
         .rename(columns={"edge_break": "edge break (mm)",
@@ -199,7 +199,7 @@ display(capture.assign(edge_break=1e3 * capture.edge_break,
 fig = plotting.capture_sensitivity(capture, thesis_pct=38,
                                    chosen=(Scene().edge_break, control.tangential_gain),
                                    title="cylinder: random insertions within 20 s")
-replica.figures.save(fig, "ch5.3-capture")
+replica.book.figures.save(fig, "ch5.3-capture")
 plt.close(fig)
 
 # %% [markdown]
@@ -219,7 +219,7 @@ if ok:
         ax.imshow(img)
         ax.set_axis_off()
         ax.set_title(titles[fid], fontsize=10)
-        replica.figures.save(fig, fid)
+        replica.book.figures.save(fig, fid)
         plt.close(fig)
 else:
     print("The pictures were not made: no OpenGL context for offscreen rendering here.")
@@ -245,7 +245,7 @@ ax.set_ylabel("y (m)")
 ax.set_zlabel("z (m)")
 ax.set_box_aspect((1, 0.6, 1))
 ax.view_init(elev=15, azim=-70)
-replica.figures.save(fig, "figA.1");
+replica.book.figures.save(fig, "figA.1")
 
 # %% [markdown]
 # ## Sect. 5.3: learning to insert
@@ -312,9 +312,9 @@ for peg, (f_map, f_vor) in {"cylinder": ("fig5.14", "fig5.15"),
                             "square": ("fig5.22", "fig5.23"),
                             "triangle": ("fig5.28", "fig5.29")}.items():
     m = ch5.som_maps(peg, mode, seed)
-    replica.figures.save(plotting.som_in_torque_space(m, f"{peg}: 6x4 SOM over the filtered "
+    replica.book.figures.save(plotting.som_in_torque_space(m, f"{peg}: 6x4 SOM over the filtered "
                                                          "torques"), f_map)
-    replica.figures.save(plotting.voronoi_slice(m, f"{peg}: Voronoi cells on (Mx, My)"), f_vor)
+    replica.book.figures.save(plotting.voronoi_slice(m, f"{peg}: Voronoi cells on (Mx, My)"), f_vor)
     plt.close("all")
     print(f"{peg}: {len(ch5.som_data(peg, mode, seed))} vectors, units with no hits: "
           f"{int((m.hits == 0).sum())}")
@@ -324,19 +324,19 @@ for peg, (f_map, f_vor) in {"cylinder": ("fig5.14", "fig5.15"),
 
 # %%
 values = ch5.claims(mode, seed)
-replica.figures.save(plotting.insertion_times(ch5.figure_5_16(mode, seed), sc5.cyl_timeout,
+replica.book.figures.save(plotting.insertion_times(ch5.figure_5_16(mode, seed), sc5.cyl_timeout,
                                               title="cylinder: insertion time per trial"),
                      "fig5.16")
 n = sc5.cyl_trials
-replica.figures.save(plotting.success_blocks(
+replica.book.figures.save(plotting.success_blocks(
     ch5.figure_5_17(mode, seed), [(1, min(500, n), 38), (max(1, n - 499), n, 93)],
     title="cylinder: successful insertions per 100 trials"), "fig5.17")
 transfer = ch5.figure_5_19(mode, seed)
 fig = plotting.success_blocks(transfer.retrain_blocks, [(1, len(transfer.retrain_log), 70)],
                               title=f"hole turned 90 degrees: before retraining "
                                     f"{transfer.rotated_before:.0f}% (thesis 44%)")
-replica.figures.save(fig, "fig5.19")
-replica.figures.save(plotting.success_vs_time(ch5.figure_5_20(mode, seed),
+replica.book.figures.save(fig, "fig5.19")
+replica.book.figures.save(plotting.success_vs_time(ch5.figure_5_20(mode, seed),
                                               "cylinder: random vs learnt"), "fig5.20")
 plt.close("all")
 pd.Series({k: v for k, v in values.items() if k.startswith("c5.3-cyl")})
@@ -352,25 +352,25 @@ for peg, fid_t, fid_s, fid_v, f_t, f_s, f_v, marks in [
         ("triangle", "fig5.30", "fig5.31", "fig5.32", ch5.figure_5_30, ch5.figure_5_31,
          ch5.figure_5_32, [])]:
     n = sc5.sq_trials if peg == "square" else sc5.tri_trials
-    replica.figures.save(plotting.insertion_times(f_t(mode, seed), sc5.poly_timeout,
+    replica.book.figures.save(plotting.insertion_times(f_t(mode, seed), sc5.poly_timeout,
                                                   title=f"{peg}: insertion time per trial"),
                          fid_t)
     thesis_blocks = [(max(1, n - 499), n, 80 if peg == "square" else 60)]
-    replica.figures.save(plotting.success_blocks(f_s(mode, seed), thesis_blocks,
+    replica.book.figures.save(plotting.success_blocks(f_s(mode, seed), thesis_blocks,
                                                  title=f"{peg}: successes within "
                                                        f"{sc5.poly_timeout:.0f} s per 100 "
                                                        "trials"), fid_s)
-    replica.figures.save(plotting.success_vs_time(f_v(mode, seed), f"{peg}: random vs learnt",
+    replica.book.figures.save(plotting.success_vs_time(f_v(mode, seed), f"{peg}: random vs learnt",
                                                   marks), fid_v)
     plt.close("all")
-replica.figures.save(plotting.insertion_times(ch5.figure_5_33(mode, seed), sc5.poly_timeout,
+replica.book.figures.save(plotting.insertion_times(ch5.figure_5_33(mode, seed), sc5.poly_timeout,
                                               title="triangle with the square's SOM"),
                      "fig5.33")
 fig = plotting.success_blocks(ch5.figure_5_34(mode, seed), label="square's SOM",
                               title="triangle: successes per 100 trials, by SOM")
 plotting.success_blocks(ch5.figure_5_31(mode, seed), label="triangle's SOM", ax=fig.axes[0])
-replica.figures.save(fig, "fig5.34")
-replica.figures.save(plotting.success_vs_time(ch5.figure_5_35(mode, seed),
+replica.book.figures.save(fig, "fig5.34")
+replica.book.figures.save(plotting.success_vs_time(ch5.figure_5_35(mode, seed),
                                               "triangle: random and learnt with each SOM"),
                      "fig5.35")
 plt.close("all")
@@ -393,13 +393,13 @@ thesis_marks = {"cylinder": [(1, min(500, sc5.cyl_trials), 38),
                              (max(1, sc5.cyl_trials - 499), sc5.cyl_trials, 93)],
                 "square": [(max(1, sc5.sq_trials - 499), sc5.sq_trials, 80)],
                 "triangle": [(max(1, sc5.tri_trials - 499), sc5.tri_trials, 60)]}
-replica.figures.save(plotting.seed_curves(seed_runs, thesis_marks,
+replica.book.figures.save(plotting.seed_curves(seed_runs, thesis_marks,
                                           "learning over seeds (per 500 trials)"),
                      "ch5.3-seeds")
-replica.figures.save(pd.concat(seed_runs, names=["run"]).reset_index(level=0),
+replica.book.figures.save(pd.concat(seed_runs, names=["run"]).reset_index(level=0),
                      "ch5.3-seeds")
 seed_evals = ch5.seed_evaluations(mode)
-replica.figures.save(seed_evals, "ch5.3-seed-evaluations")
+replica.book.figures.save(seed_evals, "ch5.3-seed-evaluations")
 plt.close("all")
 seed_evals.groupby("evaluation")[["learnt", "learnt_short", "random", "random_short"]].agg(
     ["mean", "std"]).round(1)
@@ -409,11 +409,11 @@ seed_evals.groupby("evaluation")[["learnt", "learnt_short", "random", "random_sh
 
 # %%
 pm = ch5.policy_map("cylinder", mode, seed)
-replica.figures.save(plotting.policy_map(pm, "cylinder: best action per (unit, region)"),
+replica.book.figures.save(plotting.policy_map(pm, "cylinder: best action per (unit, region)"),
                      "ch5.3-policy-cylinder")
-replica.figures.save(pm, "ch5.3-policy-cylinder")
+replica.book.figures.save(pm, "ch5.3-policy-cylinder")
 logs = ch5.trial_logs(mode, seed)
-replica.figures.save(ch5_cell.in_reader_units(pd.concat(logs.values(), ignore_index=True)),
+replica.book.figures.save(ch5_cell.in_reader_units(pd.concat(logs.values(), ignore_index=True)),
                      "ch5.3-trials")
 plt.close("all")
 print(f"visited states: {(pm.visits > 0).sum()} of {len(pm)}")
@@ -435,8 +435,8 @@ print(f"visited states: {(pm.visits > 0).sum()} of {len(pm)}")
 
 # %%
 info = diag.information_table(mode, seed)
-replica.figures.save(info, "ch5.3-information")
-replica.figures.save(plotting.information_bars(info, "what the state tells about the correct "
+replica.book.figures.save(info, "ch5.3-information")
+replica.book.figures.save(plotting.information_bars(info, "what the state tells about the correct "
                                                      "action (random trials)"),
                      "ch5.3-information")
 plt.close("all")
@@ -458,7 +458,7 @@ unit_dirs = pd.concat({peg: diag.unit_directions(diag.variant_samples(peg, "mode
                                                  ch5.state_perception(peg, peg, mode,
                                                                       seed).features)
                        for peg in ("cylinder", "square", "triangle")}, names=["peg"])
-replica.figures.save(ch5_cell.in_reader_units(unit_dirs.reset_index(level=0)),
+replica.book.figures.save(ch5_cell.in_reader_units(unit_dirs.reset_index(level=0)),
                      "ch5.3-unit-directions")
 unit_dirs.groupby("peg")[["R", "yaw_positive"]].describe().round(2)
 
@@ -472,9 +472,9 @@ unit_dirs.groupby("peg")[["R", "yaw_positive"]].describe().round(2)
 # %%
 maps = {peg: diag.torque_maps(peg, mode, seed) for peg in ("square", "triangle")}
 for peg, tm in maps.items():
-    replica.figures.save(plotting.torque_map(tm, f"{peg}: Mz at rest"),
+    replica.book.figures.save(plotting.torque_map(tm, f"{peg}: Mz at rest"),
                          f"ch5.3-torque-map-{peg}")
-    replica.figures.save(ch5_cell.in_reader_units(tm), f"ch5.3-torque-map-{peg}")
+    replica.book.figures.save(ch5_cell.in_reader_units(tm), f"ch5.3-torque-map-{peg}")
 plt.close("all")
 
 # %% [markdown]
@@ -490,7 +490,7 @@ plt.close("all")
 # %%
 memory = pd.concat({peg: diag.sensing_memory(peg, seed=seed) for peg in ch5.PEGS},
                    names=["peg"]).reset_index(level=0)
-replica.figures.save(ch5_cell.in_reader_units(memory), "ch5.3-sensing-memory")
+replica.book.figures.save(ch5_cell.in_reader_units(memory), "ch5.3-sensing-memory")
 memory_summary = memory.assign(
     at_rest=np.hypot(memory.Mx_static, memory.My_static)).groupby("peg")[
     ["memory", "at_rest", "Ft_after", "Ft_static"]].median()
@@ -524,7 +524,7 @@ spread = pd.DataFrame(spread).T
 spread[["within_pose", "pose_mean"]] *= 1e3
 spread = spread.rename(columns={"within_pose": "spread at one pose (N mm)",
                                 "pose_mean": "pose mean |(Mx, My)| (N mm)"})
-replica.figures.save(spread, "ch5.3-reading-spread")
+replica.book.figures.save(spread, "ch5.3-reading-spread")
 spread.round(2)
 
 # %% [markdown]
@@ -536,11 +536,11 @@ spread.round(2)
 
 # %%
 oracle = diag.oracle_rates(mode, seed)
-replica.figures.save(oracle, "ch5.3-oracle")
+replica.book.figures.save(oracle, "ch5.3-oracle")
 mk_log, mk_learner = diag.markov_run("square", mode, seed)
 mk_block = max(1, min(500, len(mk_log) // 3))
 markov = ch5.success_per_block(mk_log, block=mk_block, within=sc5.poly_timeout)
-replica.figures.save(markov, "ch5.3-markov-square")
+replica.book.figures.save(markov, "ch5.3-markov-square")
 cover = []
 runs = {name: ch5.learning_run(name, mode, seed, progress=False) for name in ch5.LEARNING}
 for name, r in runs.items():
@@ -549,7 +549,7 @@ for name, r in runs.items():
 cover.append({"run": "square, Markov state", "trials": len(mk_log),
               "states": mk_learner.n_states, **diag.table_coverage(mk_learner)})
 coverage = pd.DataFrame(cover)
-replica.figures.save(coverage, "ch5.3-coverage")
+replica.book.figures.save(coverage, "ch5.3-coverage")
 for c in coverage.dropna(subset=["value_visits_corr"]).itertuples(index=False):
     claims.control(f"{c.run}: rank correlation of a state's best value with its visits",
                    round(c.value_visits_corr, 2),
@@ -577,7 +577,7 @@ display(oracle.round(1), markov.round(1), coverage.round(2))
 ablations = {peg: diag.ablation_table(peg, mode, seed, within=sc5.poly_timeout)
              for peg in ("square", "triangle")}
 for peg, ablation in ablations.items():
-    replica.figures.save(ablation, f"ch5.3-ablation-{peg}")
+    replica.book.figures.save(ablation, f"ch5.3-ablation-{peg}")
     for a in ablation.itertuples(index=False):
         claims.control(f"{peg} learner, {a.state} ({a.position} position, {a.yaw} yaw): last "
                        f"{min(300, a.trials)} of {a.trials} trials within 30 s (%)",
@@ -613,7 +613,7 @@ values_by_region = pd.DataFrame(
     [{"run": name, **diag.central_and_outer_values(runs[name].learner,
                                                    runs[name].perception.regions)}
      for name in ("cylinder", "square", "triangle")])
-replica.figures.save(values_by_region, "ch5.3-value-by-region")
+replica.book.figures.save(values_by_region, "ch5.3-value-by-region")
 values_by_region.round(2)
 
 # %% [markdown]
@@ -628,7 +628,7 @@ values_by_region.round(2)
 # %%
 drift = pd.concat([diag.learnt_vs_random(runs[peg], mode, seed) for peg in ("square", "triangle")],
                   ignore_index=True)
-replica.figures.save(drift, "ch5.3-learnt-vs-random")
+replica.book.figures.save(drift, "ch5.3-learnt-vs-random")
 for d in drift.itertuples(index=False):
     claims.control(f"{d.peg}, {d.controller} controller: success on {d.trials} common starts "
                    "(%)", round(d[3], 1), note="within the learning timeout")
@@ -719,7 +719,7 @@ for name, peg_random, rated in (("cylinder", "cyl_random_long", sc5.cyl_timeout)
                  "learning, first 500 (%)": ch5.success_rate(log, within=rated, first=500),
                  "learning, last 500 (%)": ch5.success_rate(log, within=rated, last=500)})
 comparison = pd.DataFrame(rows)
-replica.figures.save(comparison, "ch5.3-learning-vs-random");
+replica.book.figures.save(comparison, "ch5.3-learning-vs-random")
 
 # %% [markdown]
 # What the learner makes of it, measured above: the rows of "Why it learns" give, for each

@@ -27,12 +27,12 @@ seed: int = 0
 import matplotlib.pyplot as plt
 from IPython.display import Markdown
 
-import replica.figures
-from replica import claims, plotting
+import replica.book.figures
+from replica.book import claims, plotting
 from replica.experiments import ch6
 
 sc = ch6.scale(mode)
-run = replica.figures.begin("ch06_beyond", mode=mode, seed=seed,
+run = replica.book.figures.begin("ch06_beyond", mode=mode, seed=seed,
                             params={"scale": {k: (list(v) if isinstance(v, tuple) else v)
                                               for k, v in sc.__dict__.items()}})
 print(f"mode={mode} seed={seed}; pegs {', '.join(sc.pegs)}; {sc.n_seeds} seeds; "
@@ -89,7 +89,7 @@ print(f"{len(tasks)} tasks")
 
 # %%
 autom = ch6.automaton_table(mode)
-replica.figures.save(autom, "ch6.1-automata")
+replica.book.figures.save(autom, "ch6.1-automata")
 autom.round(3)
 
 # %% [markdown]
@@ -101,7 +101,7 @@ autom.round(3)
 
 # %%
 info = ch6.information_table(mode)
-replica.figures.save(info, "ch6.1-information")
+replica.book.figures.save(info, "ch6.1-information")
 info.pivot_table(index=["peg", "target", "source"], values="share", aggfunc="mean").round(3)
 
 # %% [markdown]
@@ -112,14 +112,14 @@ info.pivot_table(index=["peg", "target", "source"], values="share", aggfunc="mea
 
 # %%
 table = ch6.learning_table(mode)
-replica.figures.save(table, "ch6.2-learning")
+replica.book.figures.save(table, "ch6.2-learning")
 fig = plotting.condition_curves(table, f"learning on the same starts (per {sc.block} trials)")
-replica.figures.save(fig, "ch6.2-learning")
+replica.book.figures.save(fig, "ch6.2-learning")
 plt.close("all")
 
 # %%
 summary = ch6.summary_table(mode, table=table)
-replica.figures.save(summary, "ch6.3-summary")
+replica.book.figures.save(summary, "ch6.3-summary")
 for r in summary.itertuples(index=False):
     claims.control(f"beyond the thesis, {r.peg}, {r.condition}: last block within the timeout "
                    "(%)", round(float(r[6]), 1),

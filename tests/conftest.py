@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pytest
 
-# before any test module imports mujoco: replica.zebra picks the offscreen OpenGL backend
+# before any test module imports mujoco: replica.tasks.zebra picks the offscreen OpenGL backend
 # (MUJOCO_GL) when there is no display, and mujoco reads it once, at its first import
-import replica.zebra  # noqa: F401
+import replica.tasks.zebra  # noqa: F401
 
 PROJECT = Path(__file__).resolve().parents[1]
 SHARED = PROJECT.parent / "shared"

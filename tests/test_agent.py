@@ -20,8 +20,8 @@ from replica.agent import (
     towards_hole,
     trial_streams,
 )
-from replica.qlearning import temperatures
-from replica.som import SOM
+from replica.learning.qlearning import temperatures
+from replica.learning.som import SOM
 
 
 def _som(dim=3, seed=0):
@@ -152,7 +152,7 @@ def test_bad_configuration_fails_clearly():
         LocationRegions(thresholds=(0.002, -0.002))
     with pytest.raises(TypeError, match="features"):
         Perception(object(), LocationRegions())
-    from replica.zebra import PegInHoleEnv, Scene
+    from replica.tasks.zebra import PegInHoleEnv, Scene
     with pytest.raises(ValueError, match="unknown peg"):
         Scene(peg="hexagon")
     with pytest.raises(ValueError, match="timeout"):
@@ -165,7 +165,7 @@ def test_bad_configuration_fails_clearly():
 # ---------------------------------------------------------------------------- in the simulator
 @pytest.fixture(scope="module")
 def cylinder_env():
-    from replica.zebra import PegInHoleEnv, Scene
+    from replica.tasks.zebra import PegInHoleEnv, Scene
     return PegInHoleEnv(Scene(peg="cylinder"), timeout=12.0, action_frame="base")
 
 
@@ -201,7 +201,7 @@ class _Breaking(LearningPolicy):
 
 
 def test_resume_after_interrupt_gives_the_same_log(tmp_path):
-    from replica.zebra import PegInHoleEnv, Scene
+    from replica.tasks.zebra import PegInHoleEnv, Scene
     env = PegInHoleEnv(Scene(peg="cylinder"), timeout=2.5)
     p = perception_for(_som(), "cylinder")
     # a SOM whose units span the torques seen, so that states vary
@@ -290,7 +290,7 @@ def _crash_at(monkeypatch, k):
     import shutil
     from pathlib import Path
 
-    import replica.agent as agent_mod
+    import replica.agent.runner as agent_mod
     count = [0]
 
     def wrap(fn):

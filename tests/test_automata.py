@@ -1,5 +1,5 @@
-"""Tests of replica.automata: the cell- and topology-FSAs of thesis Sect. 3.5.2, determinisation,
-minimisation, extracted FSAs and the learner's re-synchronising table."""
+"""Tests of replica.learning.automata: the cell- and topology-FSAs of thesis Sect. 3.5.2,
+determinisation, minimisation, extracted FSAs and the learner's re-synchronising table."""
 
 import json
 from collections import deque
@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from automata.fa.dfa import DFA  # noqa: E402
 from automata.fa.nfa import NFA  # noqa: E402
 
-from replica.automata import (  # noqa: E402
+from replica.learning.automata import (  # noqa: E402
     Automaton,
     NFAutomaton,
     cell_fsa,
@@ -391,7 +391,7 @@ def test_draw_runs_on_agg(layout):
 def test_draw_shell_keeps_labels_clear_of_the_states():
     """Fig. 3.8: every state and transition label is drawn, no transition label lies on a
     state's disc or on another label, and the state labels are drawn above the arcs."""
-    from replica import gridworld
+    from replica.tasks import gridworld
 
     mapping = gridworld.load_mappings()["mapping1"]
     m = topology_fsa(mapping.grid, mapping.alphabet).minimize()

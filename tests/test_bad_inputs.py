@@ -6,17 +6,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from replica import agent, datasets, elman, metrics, peg2d, qlearning
-from replica import gridworld as gw
-from replica import qlearning as ql
+from replica import agent, datasets
 from replica._validation import check_random_state, check_seed_key
 from replica.agent import LocationRegions, QLearner, SOMFeatures
-from replica.baselines import LVQ1Classifier
-from replica.metrics import rates
-from replica.msom import MultiSOMClassifier
-from replica.som import SOM
-from replica.sompak import read_cod, read_dat, write_dat
-from replica.zebra import ControlParams, PegInHoleEnv, Scene
+from replica.learning import elman, metrics, qlearning
+from replica.learning import qlearning as ql
+from replica.learning import som as som_mod
+from replica.learning.baselines import LVQ1Classifier
+from replica.learning.metrics import rates
+from replica.learning.msom import MultiSOMClassifier
+from replica.learning.som import SOM
+from replica.learning.sompak import read_cod, read_dat, write_dat
+from replica.tasks import grid_learning as gl
+from replica.tasks import gridworld as gw
+from replica.tasks import peg2d
+from replica.tasks.zebra import ControlParams, PegInHoleEnv, Scene
 
 NAN = float("nan")
 INF = float("inf")
@@ -167,12 +171,12 @@ def _file_bytes(data):
 
 
 def _peg():
-    from replica import peg2d
+    from replica.tasks import peg2d
     return peg2d, peg2d.PegHole()
 
 
 def _qual():
-    from replica import qualitative
+    from replica.tasks import qualitative
     return qualitative, qualitative.QualitativeTask()
 
 
@@ -206,22 +210,22 @@ CASES += [
 
 
 def _many_symbols(n):
-    from replica.gridworld import SensorMapping
+    from replica.tasks.gridworld import SensorMapping
     g = (np.arange(25).reshape(5, 5) % n).astype(int)
     g[2, 2] = -1
     return SensorMapping("many", g, tuple("ABCDEFGHIJKL"[:n]))
 
 
 def _scene(**kw):
-    from replica.zebra import Scene
+    from replica.tasks.zebra import Scene
     return Scene(**kw)
 
 
 CASES += [
     ("best fixed policy 8 symbols",
-     lambda: __import__("replica.gridworld", fromlist=["x"]).best_fixed_policy(
+     lambda: __import__("replica.tasks.gridworld", fromlist=["x"]).best_fixed_policy(
          _many_symbols(8)), ValueError, "limited to 7 symbols"),
-    ("best fixed policy max_steps", lambda: __import__("replica.gridworld", fromlist=["x"])
+    ("best fixed policy max_steps", lambda: __import__("replica.tasks.gridworld", fromlist=["x"])
      .best_fixed_policy(_many_symbols(2), max_steps=0), ValueError, "max_steps must be"),
     ("scene NaN timestep", lambda: _scene(timestep=NAN), ValueError,
      "Scene.timestep must be a finite number"),
@@ -243,7 +247,7 @@ CASES += [
 
 
 def _env(**kw):
-    from replica.zebra import PegInHoleEnv
+    from replica.tasks.zebra import PegInHoleEnv
     return PegInHoleEnv(**kw)
 
 
@@ -253,7 +257,7 @@ def _datasets():
 
 
 def _figures():
-    from replica import figures
+    from replica.book import figures
     return figures
 
 
@@ -285,15 +289,15 @@ CASES += [
     ("env scene type", lambda: _env(scene="square"), TypeError, "scene must be a Scene"),
     ("env peg and scene", lambda: _env(scene=_scene(), peg="square"), ValueError,
      "give scene or peg, not both"),
-    ("phase rlen 0", lambda: __import__("replica.som", fromlist=["x"]).Phase(0, 0.1, 2),
+    ("phase rlen 0", lambda: som_mod.Phase(0, 0.1, 2),
      ValueError, "Phase.rlen must be a positive integer"),
-    ("phase alpha 2", lambda: __import__("replica.som", fromlist=["x"]).Phase(10, 2.0, 2),
+    ("phase alpha 2", lambda: som_mod.Phase(10, 2.0, 2),
      ValueError, r"Phase.alpha must be in \(0, 1\]"),
-    ("phase radius NaN", lambda: __import__("replica.som", fromlist=["x"]).Phase(10, 0.1, NAN),
+    ("phase radius NaN", lambda: som_mod.Phase(10, 0.1, NAN),
      ValueError, "Phase.radius must be a finite number"),
-    ("epoch schedule 0", lambda: __import__("replica.som", fromlist=["x"]).EpochSchedule(0),
+    ("epoch schedule 0", lambda: som_mod.EpochSchedule(0),
      ValueError, "epochs must be a positive number"),
-    ("epoch schedule fraction", lambda: __import__("replica.som", fromlist=["x"])
+    ("epoch schedule fraction", lambda: __import__("replica.learning.som", fromlist=["x"])
      .EpochSchedule(5, ordering_fraction=1.0), ValueError, "ordering_fraction must lie in"),
     ("SOM xdim 0", lambda: SOM(0, 2).fit(X2), ValueError, "positive integer"),
     ("SOM topology", lambda: SOM(2, 2, topology="tri").fit(X2), ValueError,
@@ -411,7 +415,7 @@ CASES += [
      lambda: ql.QParams(alpha0=0),
      ValueError, 'QParams\\.alpha0 out of range: 0'),
     ('ql symbol table',
-     lambda: ql.current_symbol_table(0),
+     lambda: gl.current_symbol_table(0),
      ValueError, 'n_symbols must be a positive int, got 0'),
     ('ds bayes problem',
      lambda: datasets.bayes_error("x", 2),
@@ -595,8 +599,8 @@ CASES += [
     ("env reset seed -1", lambda: _cell_env().reset(seed=-1), ValueError,
      "non-negative int"),
     ("env reset seed float", lambda: _cell_env().reset(seed=0.5), TypeError, "seed"),
-    ("figure id", lambda: __import__("replica.figures", fromlist=["x"]).save(
-        None, "../x", run=__import__("replica.figures", fromlist=["x"]).BookRun(
+    ("figure id", lambda: __import__("replica.book.figures", fromlist=["x"]).save(
+        None, "../x", run=__import__("replica.book.figures", fromlist=["x"]).BookRun(
             "ch03_x", "smoke", 0, out="/tmp/replica-bad-input")), ValueError,
      "artifact_id must look like"),
 ]

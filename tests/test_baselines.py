@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from sklearn.exceptions import NotFittedError
 
-from replica.baselines import LVQ1Classifier, _lvq1_train, backprop_classifier
+from replica.learning.baselines import LVQ1Classifier, _lvq1_train, backprop_classifier
 
 ESTIMATORS = (LVQ1Classifier, backprop_classifier)
 

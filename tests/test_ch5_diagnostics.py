@@ -15,11 +15,12 @@ from replica.agent import (
     Perception,
     QLearner,
     SOMFeatures,
+    offset_octant,
     run_trials,
 )
 from replica.experiments import ch5_diagnostics as D
-from replica.qlearning import learning_rate
-from replica.som import SOM
+from replica.learning.qlearning import learning_rate
+from replica.learning.som import SOM
 
 
 # ---------------------------------------------------------------------------- measures
@@ -38,11 +39,11 @@ def test_entropies_match_hand_values():
 def test_offset_octant_points_towards_the_hole():
     mm = 1e-3
     # peg at -x of the hole: move +x (action 0); at +y: move -y (270 degrees, action 6)
-    assert D.offset_octant(-1 * mm, 0.0) == 0
-    assert D.offset_octant(0.0, 1 * mm) == 6
-    assert D.offset_octant(1 * mm, 1 * mm) == 5
+    assert offset_octant(-1 * mm, 0.0) == 0
+    assert offset_octant(0.0, 1 * mm) == 6
+    assert offset_octant(1 * mm, 1 * mm) == 5
     # in a frame turned 90 degrees, base +x is the frame's 270 degrees
-    assert D.offset_octant(-1 * mm, 0.0, action_frame_yaw_deg=90.0) == 6
+    assert offset_octant(-1 * mm, 0.0, action_frame_yaw_deg=90.0) == 6
 
 
 class _Units:
@@ -210,7 +211,7 @@ def test_timeout_terminal_stops_the_bootstrap(terminal):
 # ---------------------------------------------------------------------------- MuJoCo checks
 @pytest.fixture(scope="module")
 def square_env():
-    from replica.zebra import PegInHoleEnv, Scene
+    from replica.tasks.zebra import PegInHoleEnv, Scene
     return PegInHoleEnv(Scene(peg="square"), timeout=30.0)
 
 
@@ -340,9 +341,9 @@ def test_the_diagnostics_are_tasks_of_the_chapters_graph(monkeypatch):
     key = D._computation_key()
     assert len(key) == 8 and key == D._computation_key()
     D._computation_key.cache_clear()
-    monkeypatch.setattr(D, "_CACHED_CODE", D._CACHED_CODE + ("oracle_rates",))
+    monkeypatch.setattr(D.runs, "_CACHED_CODE", D.runs._CACHED_CODE + ("oracle_rates",))
     assert D._computation_key() != key
-    monkeypatch.setattr(D, "_CACHED_CODE", D._CACHED_CODE + ("no_such_function",))
+    monkeypatch.setattr(D.runs, "_CACHED_CODE", D.runs._CACHED_CODE + ("no_such_function",))
     D._computation_key.cache_clear()
     with pytest.raises(RuntimeError, match="no_such_function"):
         D._computation_key()
@@ -381,7 +382,7 @@ def test_reading_spread_repeats_a_stream_and_varies_across_streams():
 
 
 def test_support_centroid_of_known_supports():
-    from replica.zebra import Scene
+    from replica.tasks.zebra import Scene
     spec, e = Scene(peg="square").spec, Scene(peg="square").edge_break
     face, hole = spec.peg_size / 2 - e, spec.hole_size / 2
     # 2 mm along x: a strip from the hole's edge to the face's, along the whole side

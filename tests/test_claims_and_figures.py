@@ -10,8 +10,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
-import replica.figures as figures  # noqa: E402
-from replica import claims  # noqa: E402
+import replica.book.figures as figures  # noqa: E402
+from replica.book import claims  # noqa: E402
 
 THESIS = """id,artifact,kind,quantity,thesis,tolerance,note
 c3.1-a,tab3.1,exact,a number,16.4,0.1,
@@ -266,7 +266,7 @@ def test_a_new_run_starts_its_records_afresh(project):
 
 
 def test_run_log_and_run_statement(project):
-    from replica import reproduce
+    from replica.book import reproduce
 
     run = figures.begin("ch03_learning", mode="full", seed=0)
     figures.save(pd.DataFrame({"a": [1]}), "tab3.1")

@@ -1,9 +1,10 @@
-"""Unit tests of replica.elman: gradient, training rule, learning, state partitioning, errors."""
+"""Unit tests of replica.learning.elman: gradient, training rule, learning, state partitioning,
+errors."""
 
 import numpy as np
 import pytest
 
-from replica.elman import (
+from replica.learning.elman import (
     ElmanNetwork,
     gradient,
     partition_cell,

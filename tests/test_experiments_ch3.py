@@ -4,7 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from replica import claims, datasets
+from replica import datasets
+from replica.book import claims
 from replica.experiments import ch3
 
 from .conftest import PROJECT

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from replica import gridworld
 from replica.experiments import ch3_automata as ch35
-from replica.qlearning import TrialResult
+from replica.tasks import gridworld
+from replica.tasks.grid_learning import TrialResult
 
 from .conftest import PROJECT
 

@@ -4,6 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from replica.agent import QLearner
 from replica.experiments import ch5
 
 
@@ -70,7 +71,7 @@ def test_analysis_helpers():
 
 
 def test_retraining_restarts_the_temperature():
-    q = ch5.QLearner(2, 2)
+    q = QLearner(2, 2)
     k = ch5.retrain_start_trial(q, 5.0)
     assert q.temperature(k) <= 5.0 < q.temperature(k - 1)
     assert ch5.retrain_start_trial(q, 75.0) == 0

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from replica.experiments import ch5_cell
-from replica.zebra import KGF
+from replica.tasks.zebra import KGF
 
 
 @pytest.fixture(scope="module")

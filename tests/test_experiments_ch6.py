@@ -7,10 +7,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from replica import automata
 from replica.agent import LOG_COLUMNS, SOMFeatures, trial_streams
 from replica.experiments import ch5, ch6, ch6_deep
-from replica.som import SOM
+from replica.learning import automata
+from replica.learning.som import SOM
 
 
 def _som_features(n_units=24):

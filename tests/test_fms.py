@@ -1,12 +1,13 @@
-"""The simulated tool-insertion cell of Sect. 4.4 (replica.fms) and its chapter 4 experiments."""
+"""The simulated tool-insertion cell of Sect. 4.4 (replica.tasks.fms) and its chapter 4
+experiments."""
 
 import math
 
 import numpy as np
 import pytest
 
-from replica import fms
 from replica.experiments import ch4_fms
+from replica.tasks import fms
 
 
 @pytest.fixture(scope="module")
@@ -134,7 +135,7 @@ def test_stays_true_counts_from_the_last_wrong_answer():
 def test_unknown_state_table_measures_distances_against_mu():
     from types import SimpleNamespace
 
-    from replica.som import SOM
+    from replica.learning.som import SOM
 
     rng = np.random.default_rng(0)
     X = fms.unit_length(np.tile([0.0, 0.0, -1.0, 0.0, 0.0, 0.0], (60, 1))

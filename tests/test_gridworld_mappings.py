@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from replica import automata
-from replica import gridworld as gw
-from replica import gridworld_design as design
+from replica.learning import automata
+from replica.tasks import gridworld as gw
+from replica.tasks import gridworld_design as design
 
 from .conftest import PROJECT
 

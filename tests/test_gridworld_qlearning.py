@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from replica import gridworld as gw
-from replica import qlearning as ql
+from replica.learning import qlearning as ql
+from replica.tasks import grid_learning as gl
+from replica.tasks import gridworld as gw
 
 from .conftest import PROJECT
 
@@ -129,16 +130,16 @@ def test_moving_average():
 def test_trials_are_seeded(maps):
     m = maps["mapping1"]
     p = ql.QParams(n_trials=200)
-    a = ql.run_trials(m, params=p, random_state=1)
-    b = ql.run_trials(m, params=p, random_state=1)
+    a = gl.run_trials(m, params=p, random_state=1)
+    b = gl.run_trials(m, params=p, random_state=1)
     np.testing.assert_array_equal(a.steps, b.steps)
     np.testing.assert_array_equal(a.Q, b.Q)
-    assert not np.array_equal(a.steps, ql.run_trials(m, params=p, random_state=2).steps)
+    assert not np.array_equal(a.steps, gl.run_trials(m, params=p, random_state=2).steps)
 
 
 def test_visits_and_steps_are_consistent(maps):
     m = maps["mapping2"]
-    r = ql.run_trials(m, params=ql.QParams(n_trials=300), random_state=0)
+    r = gl.run_trials(m, params=ql.QParams(n_trials=300), random_state=0)
     assert r.visits.sum() == r.steps.sum()
     assert r.steps.min() >= 1 and r.steps.max() <= 100
     assert r.Q.shape == (4, 8) and np.all(r.Q <= 0)
@@ -151,7 +152,7 @@ def test_a_markovian_state_learns_the_optimum():
     grid[2, 2] = -1
     grid[grid > 12] -= 1
     m = gw.SensorMapping("cells", grid, tuple(f"c{i}" for i in range(n * n - 1)))
-    r = ql.run_trials(m, params=ql.QParams(n_trials=1500), random_state=0)
+    r = gl.run_trials(m, params=ql.QParams(n_trials=1500), random_state=0)
     cheb = np.maximum(abs(np.arange(n)[None, :] - 2), abs(np.arange(n)[:, None] - 2))
     np.testing.assert_array_equal(r.greedy, cheb)
     assert r.steps[-100:].mean() < 3.0
@@ -160,15 +161,15 @@ def test_a_markovian_state_learns_the_optimum():
 def test_table_and_window_checks(maps):
     m = maps["mapping1"]
     with pytest.raises(ValueError, match="columns"):
-        ql.run_trials(m, np.zeros((2, 5), np.int32))
+        gl.run_trials(m, np.zeros((2, 5), np.int32))
     with pytest.raises(ValueError, match="complete"):
-        ql.run_trials(m, np.full((2, 54), -1, np.int32))
+        gl.run_trials(m, np.full((2, 54), -1, np.int32))
     with pytest.raises(ValueError, match="either"):
-        ql.run_trials(m, np.zeros((2, 54), np.int32), window=1)
+        gl.run_trials(m, np.zeros((2, 54), np.int32), window=1)
     with pytest.raises(ValueError, match="window"):
-        ql.run_trials(m, window=-1)
+        gl.run_trials(m, window=-1)
     with pytest.raises(TypeError, match="SensorMapping"):
-        ql.run_trials("mapping1")
+        gl.run_trials("mapping1")
     with pytest.raises(ValueError, match="beta"):
         ql.QParams(beta=1.5)
 
@@ -176,9 +177,9 @@ def test_table_and_window_checks(maps):
 def test_window_one_sees_the_last_action(maps):
     """A window of one input distinguishes (previous action, symbol): 9 x 6 + padding."""
     m = maps["mapping1"]
-    r = ql.run_trials(m, window=1, params=ql.QParams(n_trials=50), random_state=0)
+    r = gl.run_trials(m, window=1, params=ql.QParams(n_trials=50), random_state=0)
     assert r.Q.shape == (9 * 6 + 1, 8)
-    g = ql.greedy_steps(m, r.Q, window=1)
+    g = gl.greedy_steps(m, r.Q, window=1)
     np.testing.assert_array_equal(g, r.greedy)
 
 
@@ -188,14 +189,14 @@ def test_pairing_a_tracker_with_the_current_symbol():
     after = np.array([[0, 1], [1, 0]])
     n_sym, n_act = 2, 8
     table = np.tile(after, (1, n_act + 1)).astype(np.int32)
-    paired, start = ql.with_current_symbol(table, 0, n_sym)
+    paired, start = gl.with_current_symbol(table, 0, n_sym)
     assert paired.shape == (2 * 2 + 1, (n_act + 1) * n_sym) and start == 4
     # from the start, reading symbol 1 gives (state 0, symbol 1) = 1
     assert paired[start, 1] == 1
     # from (0, 1): the automaton reads 1 -> state 1; then reading 0 gives (1, 0) = 2
     assert paired[1, 0] == 2 and paired[1, n_sym * 3 + 0] == 2  # the action is ignored
     with pytest.raises(ValueError, match="multiple"):
-        ql.with_current_symbol(np.zeros((2, 5), np.int32), 0, 2)
+        gl.with_current_symbol(np.zeros((2, 5), np.int32), 0, 2)
 
 
 def test_no_mapping_is_half_turn_symmetric(maps):

@@ -15,8 +15,8 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.wrappers import FlattenObservation
 
 import replica
-from replica.zebra import Cell, PegInHoleEnv, Scene
-from replica.zebra import render as zrender
+from replica.tasks.zebra import Cell, PegInHoleEnv, Scene
+from replica.tasks.zebra import render as zrender
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 IDS = {peg: env_id for peg, (env_id, _) in replica.GYM_IDS.items()}
@@ -85,7 +85,7 @@ def test_make_passes_keywords_and_the_constructor_checks_them():
 def test_import_replica_registers_the_ids_without_loading_mujoco():
     code = ("import sys, gymnasium, replica; "
             f"assert all(i in gymnasium.registry for i in {sorted(IDS.values())!r}); "
-            "assert 'mujoco' not in sys.modules and 'replica.zebra' not in sys.modules")
+            "assert 'mujoco' not in sys.modules and 'replica.tasks.zebra' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True)
 
 

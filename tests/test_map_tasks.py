@@ -32,7 +32,7 @@ def test_chapter_runs_are_the_same_serially_and_on_two_workers():
     parallel = map_tasks(ch3._two_class_job, jobs, workers=2, progress=False)
     pd.testing.assert_frame_equal(pd.DataFrame([r for o in serial for r in o]),
                                   pd.DataFrame([r for o in parallel for r in o]))
-    from replica import qualitative_sensor as qs
+    from replica.tasks.qualitative import sensor as qs
     jobs = [(s, qs.ForceSensor(), 30) for s in (0, 1)]
     a = map_tasks(ch4._table_4_15_seed, jobs, workers=1, progress=False)
     b = map_tasks(ch4._table_4_15_seed, jobs, workers=2, progress=False)

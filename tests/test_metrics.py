@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from replica.metrics import confusion_percent, rates
+from replica.learning.metrics import confusion_percent, rates
 
 
 def test_confusion_columns_are_true_states_and_sum_to_100():

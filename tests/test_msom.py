@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from sklearn.exceptions import NotFittedError
 
-from replica.msom import MultiSOMClassifier
-from replica.som import EpochSchedule
+from replica.learning.msom import MultiSOMClassifier
+from replica.learning.som import EpochSchedule
 
 
 def _two_gaussians(seed, n=400, shift=3.0):

@@ -6,7 +6,7 @@ import os
 import pandas as pd
 import pytest
 
-from replica.reproduce import chapters, finish_ledger, run_notebook
+from replica.book.reproduce import chapters, finish_ledger, run_notebook
 
 from .conftest import PROJECT
 
@@ -48,7 +48,7 @@ def test_notebook_runs_and_writes_its_artifacts(chapter, shared_dir, monkeypatch
     for name in ARTIFACTS.get(chapter, []):
         assert (chdir / name).stat().st_size > 0, name
     if chapter in RENDERS:
-        from replica.zebra import render
+        from replica.tasks.zebra import render
 
         if render.available()[0]:
             for name in RENDERS[chapter]:
@@ -89,7 +89,7 @@ def test_committed_ledger_is_a_full_run():
 
 
 def test_runner_refuses_unknown_chapters_and_modes(capsys):
-    from replica.reproduce import main
+    from replica.book.reproduce import main
 
     with pytest.raises(SystemExit):
         main(["quick", "ch99"])
@@ -100,10 +100,10 @@ def test_runner_refuses_unknown_chapters_and_modes(capsys):
 
 
 def test_full_runs_refuse_a_dirty_tree(capsys, monkeypatch):
-    import replica.figures
-    from replica.reproduce import main
+    import replica.book.figures
+    from replica.book.reproduce import main
 
-    monkeypatch.setattr(replica.figures, "_git_commit", lambda: "abc123+dirty")
+    monkeypatch.setattr(replica.book.figures, "_git_commit", lambda: "abc123+dirty")
     with pytest.raises(SystemExit):
         main(["full", "ch03"])
     assert "one clean commit" in capsys.readouterr().err

@@ -1,4 +1,5 @@
-"""Unit tests of replica.peg2d: geometry of the contact states, sensed forces, errors, figures."""
+"""Unit tests of replica.tasks.peg2d: geometry of the contact states, sensed forces, errors,
+figures."""
 
 import matplotlib
 
@@ -8,8 +9,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from replica import peg2d  # noqa: E402
-from replica.peg2d import (  # noqa: E402
+from replica.experiments import ch4  # noqa: E402
+from replica.tasks import peg2d  # noqa: E402
+from replica.tasks.peg2d import (  # noqa: E402
     ALL_STATES,
     MIRRORED,
     STATES,
@@ -315,16 +317,16 @@ def test_other_errors():
 
 # ---------------------------------------------------------------- figures
 def test_figures():
-    fig = peg2d.figure_4_2()
+    fig = ch4.figure_4_2()
     titles = [ax.get_title() for ax in fig.axes]
     assert titles == list(STATES)
     plt.close(fig)
-    fig = peg2d.figure_4_1()
+    fig = ch4.figure_4_1()
     assert len(fig.axes) == len(peg2d.FIG_4_1_SEQUENCE)
     assert [ax.get_title().split()[-1] for ax in fig.axes] == [
         s for s, _, _ in peg2d.FIG_4_1_SEQUENCE]
     plt.close(fig)
-    fig = peg2d.draw_states(TASK, ["p6*", "p3*"], ncols=3)
+    fig = ch4.draw_states(TASK, ["p6*", "p3*"], ncols=3)
     assert len(fig.axes) == 2
     plt.close(fig)
 
@@ -332,7 +334,7 @@ def test_figures():
 def test_two_point_torques_are_those_of_the_reactions():
     """p3/p6 torques are sums of two unit-reaction torques with weights in (0, 1]: bounded by
     the lever arms (|m| <= 2 + 2 for this peg), even where the forces nearly cancel."""
-    from replica.peg2d import PegHole, sample
+    from replica.tasks.peg2d import PegHole, sample
 
     X, _ = sample(PegHole(clearance=0.01), ["p3", "p6", "p6*"], 2000, mu=0.2, random_state=1)
     np.testing.assert_allclose(np.hypot(X[:, 0], X[:, 1]), 1.0)

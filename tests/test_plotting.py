@@ -15,11 +15,11 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 
-from replica import plotting  # noqa: E402
-from replica import qualitative as q  # noqa: E402
-from replica import qualitative_sensor as qs  # noqa: E402
-from replica.qualitative_plan import simulate  # noqa: E402
-from replica.som import SOM  # noqa: E402
+from replica.book import plotting  # noqa: E402
+from replica.experiments import ch4_qualitative as qf  # noqa: E402
+from replica.learning.som import SOM  # noqa: E402
+from replica.tasks import qualitative as q  # noqa: E402
+from replica.tasks.qualitative.plan import simulate  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
@@ -148,31 +148,31 @@ TASK = q.QualitativeTask(1.0, 2.0, 1.1)
 def test_snapshot_steps_keep_the_key_steps():
     states = (["[S0]", "[S0,c0]"] + ["[S5,c1,c2]", "[S5,c2]", "[S5,c1]"] * 6
               + ["[S6,c3]", "[S6,c2,c3]", "[S6,c2]", "[S6,c3]", "[D]"])
-    steps = q.snapshot_steps(states, 8)
+    steps = qf.snapshot_steps(states, 8)
     assert len(steps) == 8 and steps == sorted(set(steps))
     assert steps[0] == 0 and steps[-1] == len(states) - 1
     assert {1, 2, states.index("[S6,c3]")} <= set(steps)  # first contact, S5, S6
-    assert q.snapshot_steps(states[:3], 8) == [0, 1, 2]
-    assert len(q.snapshot_steps(states, 3)) == 3
+    assert qf.snapshot_steps(states[:3], 8) == [0, 1, 2]
+    assert len(qf.snapshot_steps(states, 3)) == 3
     with pytest.raises(ValueError, match="n must be"):
-        q.snapshot_steps(states, 1)
+        qf.snapshot_steps(states, 1)
 
 
 def test_figure_4_36_is_a_few_labelled_snapshots():
     r = simulate(TASK, q.Pose(-2.0, 1.0, 0.6), backstep=0.1 * q.max_backstep(TASK))
     assert r.success and len(r.poses) > 20
-    fig = q.figure_4_36(TASK, r, n_snapshots=8, title="run")
+    fig = qf.figure_4_36(TASK, r, n_snapshots=8, title="run")
     drawn = [ax for ax in fig.axes if ax.axison]
     assert len(drawn) == 8
-    steps = q.snapshot_steps(r.states, 8)
+    steps = qf.snapshot_steps(r.states, 8)
     assert [ax.get_title() for ax in drawn] == [f"step {k}: {r.states[k]}" for k in steps]
     for ax, k in zip(drawn, steps):  # one peg per panel, at its step's pose
         (peg,) = [p for p in ax.patches if np.allclose(
             p.get_path().vertices[:4], q.corners(TASK, r.poses[k]))]
         assert peg is not None
     assert len({(ax.get_xlim(), ax.get_ylim()) for ax in drawn}) == 1
-    assert _png(q.figure_4_36(TASK, r, n_snapshots=8, title="run")) == _png(fig)
-    fig = q.figure_4_36(TASK, r, n_snapshots=6, ncols=3)
+    assert _png(qf.figure_4_36(TASK, r, n_snapshots=8, title="run")) == _png(fig)
+    fig = qf.figure_4_36(TASK, r, n_snapshots=6, ncols=3)
     assert len([ax for ax in fig.axes if ax.axison]) == 6
 
 
@@ -184,14 +184,14 @@ def test_figure_4_40_plots_the_sensed_readings_coloured_by_the_map():
     rd = pd.DataFrame({"observation": range(8), "true": true, "answer": answer,
                        "fx": rng.normal(size=8), "fy": rng.normal(size=8),
                        "m": rng.normal(size=8)})
-    fig = qs.figure_4_40(rd, title="run")
+    fig = qf.figure_4_40(rd, title="run")
     fx_ax, fy_ax, m_ax, strip = fig.axes
     assert [fx_ax.get_ylabel(), fy_ax.get_ylabel(), m_ax.get_ylabel()] == [
         "fx (kgf)", "fy (kgf)", "m (kgf·w)"]
     points, rings = fx_ax.collections[:2]
     assert np.allclose(points.get_offsets()[:, 1], rd.fx)
     colours = points.get_facecolors()
-    assert np.allclose(colours[4], matplotlib.colors.to_rgba(qs.STATE_COLOURS["P4"]))
+    assert np.allclose(colours[4], matplotlib.colors.to_rgba(qf.STATE_COLOURS["P4"]))
     assert np.allclose(colours[6], matplotlib.colors.to_rgba("white"))
     assert np.allclose(rings.get_offsets(), [[4, rd.fx[4]], [6, rd.fx[6]]])
     labels = [t.get_text() for t in fx_ax.get_legend().get_texts()]
@@ -199,4 +199,4 @@ def test_figure_4_40_plots_the_sensed_readings_coloured_by_the_map():
     assert [t.get_text() for t in strip.get_yticklabels()] == ["true state", "map says"]
     assert len(strip.patches) == 2 * len(rd)
     with pytest.raises(ValueError, match="columns"):
-        qs.figure_4_40(rd.drop(columns="answer"))
+        qf.figure_4_40(rd.drop(columns="answer"))

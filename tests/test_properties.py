@@ -8,9 +8,9 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from replica.agent import QLearner
-from replica.qlearning import boltzmann_probabilities
-from replica.som import SOM
-from replica.sompak import read_dat, vcal_hitlists, vcal_labels, write_dat
+from replica.learning.qlearning import boltzmann_probabilities
+from replica.learning.som import SOM
+from replica.learning.sompak import read_dat, vcal_hitlists, vcal_labels, write_dat
 
 FAST = settings(max_examples=60, deadline=None)
 finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)
@@ -90,7 +90,7 @@ def test_som_winner_is_the_nearest_unit(X):
 
 
 # ---------------------------------------------------------------------------- geometry
-from replica import peg2d  # noqa: E402
+from replica.tasks import peg2d  # noqa: E402
 
 TASK = peg2d.PegHole()
 tilt = st.floats(-1.2, 1.2, allow_nan=False)

@@ -1,4 +1,4 @@
-"""Unit tests of replica.qualitative: constraints, partition, contact states, Table 4.13, the
+"""Unit tests of replica.tasks.qualitative: constraints, partition, contact states, Table 4.13, the
 generated state graph (Fig. 4.34), Eq. 4.4 and the figures. Task: Wp = 1, Hp = 2, Wh = 1.1."""
 
 import math
@@ -12,8 +12,9 @@ import networkx as nx  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from replica import qualitative as q  # noqa: E402
-from replica.qualitative import (  # noqa: E402
+from replica.experiments import ch4_qualitative as qf  # noqa: E402
+from replica.tasks import qualitative as q  # noqa: E402
+from replica.tasks.qualitative import (  # noqa: E402
     CONSTRAINTS,
     PRINTED_TABLE_4_13,
     REGIONS,
@@ -138,7 +139,7 @@ def test_region_map_matches_region():
     rng = np.random.default_rng(1)
     for a in ANGLES[::2]:
         X, Y = rng.uniform(-2, 2, 300), rng.uniform(-2.3, 1, 300)
-        idx = q.region_map(TASK, X, Y, a)
+        idx = qf.region_map(TASK, X, Y, a)
         for x, y, k in zip(X, Y, idx):
             p = Pose(x, y, a)
             assert (k >= 0) == is_free(TASK, p)
@@ -276,7 +277,7 @@ def test_graph_states_are_those_of_table_4_14(graph):
     assert {n for n, d in graph.nodes(data=True) if d["initial"]} == {"[S0]", "[S1]", "[S2]",
                                                                        "[S3]"}
     try:
-        from replica.qualitative_sensor import POSITIONAL_STATES
+        from replica.tasks.qualitative.sensor import POSITIONAL_STATES
     except ImportError:  # pragma: no cover
         return
     assert POSITIONAL_STATES == TABLE_4_14
@@ -326,15 +327,15 @@ def test_graph_holds_the_simulated_sequence(graph):
 
 # ---------------------------------------------------------------- figures
 def test_figures(graph):
-    fig = q.figure_4_31(TASK)
+    fig = qf.figure_4_31(TASK)
     assert len(fig.axes) == 1
-    fig2 = q.figure_4_32(TASK)
+    fig2 = qf.figure_4_32(TASK)
     assert len(fig2.axes) == 3
-    fig3 = q.figure_4_33(TASK)
+    fig3 = qf.figure_4_33(TASK)
     labels = {t.get_text() for ax in fig3.axes for t in ax.texts}
     assert set(REGIONS) <= labels  # every region is labelled
-    fig4 = q.figure_4_34(graph)
+    fig4 = qf.figure_4_34(graph)
     assert set(graph.nodes) <= {t.get_text() for t in fig4.axes[0].texts}
     with pytest.raises(ValueError, match="three"):
-        q.figure_4_32(TASK, alphas=(0.1, 0.2))
+        qf.figure_4_32(TASK, alphas=(0.1, 0.2))
     plt.close("all")

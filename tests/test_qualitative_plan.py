@@ -4,9 +4,9 @@
 import numpy as np
 import pytest
 
-from replica import qualitative as q
 from replica.experiments import ch4_planner as ch45
-from replica.qualitative_plan import (
+from replica.tasks import qualitative as q
+from replica.tasks.qualitative.plan import (
     LOOP,
     POSITION_PLAN,
     Action,
@@ -129,8 +129,8 @@ def test_sensitivity_rows_agree_with_the_runs_they_summarise():
 
 
 def test_perception_run_keeps_the_readings_the_plan_sensed():
-    from replica import qualitative_sensor as qs
-    from replica.qualitative_plan import PERCEPTION_PLAN, perception_observer
+    from replica.tasks.qualitative import sensor as qs
+    from replica.tasks.qualitative.plan import PERCEPTION_PLAN, perception_observer
 
     sensor, som = ch45.perception_map(TASK, "smoke", 0)
     kw = dict(backstep=STEP, initial_left=2 * TASK.Wh + 0.0123)

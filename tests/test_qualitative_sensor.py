@@ -1,4 +1,5 @@
-"""Unit tests of replica.qualitative_sensor: the force sensor of Sect. 4.5.4 and its 10x10 SOM."""
+"""Unit tests of replica.tasks.qualitative.sensor: the force sensor of Sect. 4.5.4 and its 10x10
+SOM."""
 
 import matplotlib
 
@@ -9,15 +10,14 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
-from replica import peg2d  # noqa: E402
-from replica.qualitative_sensor import (  # noqa: E402
+from replica.experiments.ch4_qualitative import figure_4_37, figure_4_38  # noqa: E402
+from replica.tasks import peg2d  # noqa: E402
+from replica.tasks.qualitative.sensor import (  # noqa: E402
     N_CONTACTS,
     PERCEPTION_STATES,
     POSITIONAL_STATES,
     ForceSensor,
     confusion,
-    figure_4_37,
-    figure_4_38,
     perception_state,
     sample,
     sample_configurations,

@@ -8,7 +8,7 @@ import os
 
 import pytest
 
-from replica import reproduce
+from replica.book import reproduce
 
 NOTEBOOK = '''# %% tags=["parameters"]
 mode = "smoke"
@@ -17,10 +17,10 @@ seed = 0
 # %%
 import pandas as pd
 
-import replica.figures
+import replica.book.figures
 
-run = replica.figures.begin("{name}", mode=mode, seed=seed)
-replica.figures.save(pd.DataFrame({{"value": [{value}]}}), "tab{chapter}.1")
+run = replica.book.figures.begin("{name}", mode=mode, seed=seed)
+replica.book.figures.save(pd.DataFrame({{"value": [{value}]}}), "tab{chapter}.1")
 if {fail}:
     raise RuntimeError("this notebook fails on purpose")
 '''

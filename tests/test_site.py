@@ -1,5 +1,5 @@
-"""The offline book site (replica.site), the notebook display of saved artifacts
-(replica.figures.save in a kernel) and the prose the claims module gives the reader."""
+"""The offline book site (replica.book.site), the notebook display of saved artifacts
+(replica.book.figures.save in a kernel) and the prose the claims module gives the reader."""
 
 import base64
 import json
@@ -14,8 +14,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
-from replica import claims, figures, site  # noqa: E402
-from replica.reproduce import keep_notebook  # noqa: E402
+from replica.book import claims, figures, site  # noqa: E402
+from replica.book.reproduce import keep_notebook  # noqa: E402
 
 PNG = base64.b64decode(
     "iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mP8z8BQDwAEhQGAhKmMIQAAAABJRU5ErkJggg==")

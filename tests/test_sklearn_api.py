@@ -15,9 +15,9 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
-from replica.baselines import LVQ1Classifier, backprop_classifier
-from replica.msom import MultiSOMClassifier
-from replica.som import SOM
+from replica.learning.baselines import LVQ1Classifier, backprop_classifier
+from replica.learning.msom import MultiSOMClassifier
+from replica.learning.som import SOM
 
 #: checks an estimator cannot pass by the thesis's definition, with the reason
 EXPECTED_FAILED = {

@@ -1,11 +1,11 @@
-"""Unit tests of replica.som: lattice geometry, schedules, training, mapping, labelling."""
+"""Unit tests of replica.learning.som: lattice geometry, schedules, training, mapping, labelling."""
 
 import numpy as np
 import pytest
 from sklearn.exceptions import NotFittedError
 
-from replica.som import SOM, EpochSchedule, Phase, default_phases, lattice_positions
-from replica.sompak import read_cod, read_dat, write_cod, write_dat
+from replica.learning.som import SOM, EpochSchedule, Phase, default_phases, lattice_positions
+from replica.learning.sompak import read_cod, read_dat, write_cod, write_dat
 
 
 def _blobs(seed=0, n=200):

@@ -5,9 +5,9 @@ import doctest
 import numpy as np
 import pytest
 
-from replica import sompak
-from replica.som import labels_from_hits
-from replica.sompak import vcal_hitlists, vcal_labels
+from replica.learning import sompak
+from replica.learning.som import labels_from_hits
+from replica.learning.sompak import vcal_hitlists, vcal_labels
 
 
 def _hits(winners, y_index, n_classes, n_units):

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from replica.som import SOM, Phase, labels_from_hits
-from replica.sompak import read_cod, read_dat, vcal_hitlists, vcal_labels
+from replica.learning.som import SOM, Phase, labels_from_hits
+from replica.learning.sompak import read_cod, read_dat, vcal_hitlists, vcal_labels
 
 RUN_C = Path(__file__).parent / "data" / "sompak-reference" / "C"
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from replica.zebra import (
+from replica.tasks.zebra import (
     EQ_5_1,
     KGF,
     PEGS,
@@ -22,8 +22,8 @@ from replica.zebra import (
     butterworth,
     chain_from_model,
 )
-from replica.zebra.kinematics import _rot_error
-from replica.zebra.scene import hole_polygon
+from replica.tasks.zebra.kinematics import _rot_error
+from replica.tasks.zebra.scene import hole_polygon
 
 
 @pytest.fixture(scope="module")
@@ -464,7 +464,7 @@ def test_rest_skip_after_a_move_keeps_the_damping_that_relieves_its_preload(dire
 
 @pytest.mark.parametrize("bad", [np.zeros(3), np.zeros((2, 6)), [0, 0, 0, 0, 0, np.nan]])
 def test_sensor_chain_refuses_anything_but_six_finite_values(bad):
-    from replica.zebra import ForceSensor, SignalProcessor
+    from replica.tasks.zebra import ForceSensor, SignalProcessor
 
     proc = SignalProcessor()
     with pytest.raises(ValueError, match="sample must be 6 numbers|sample must be finite"):

@@ -1,11 +1,17 @@
 """replica: a reproducible replication of Cervera (1997), *Perception-Based Learning for Fine
 Motion Planning in Robot Manipulation*.
 
-Subpackages follow the thesis: :mod:`replica.som` (Sect. 3.1), :mod:`replica.msom` (Sect. 3.2),
-:mod:`replica.datasets` (the benchmark problems of Sect. 3.2.3-3.2.4), :mod:`replica.sompak`
-(SOM_PAK file formats), :mod:`replica.figures` and :mod:`replica.claims` (the book pipeline and
-the claims ledger), :mod:`replica.experiments` (one function per thesis table or figure),
-:mod:`replica.zebra` (the simulated cell of chapter 5, with a gymnasium environment).
+The package is five layers, each importing only from the ones above it in this list:
+
+- :mod:`replica.learning`: the algorithms (the SOM, MSOM, the baselines, the Elman network,
+  automata, Q-learning's rules), with :mod:`replica.datasets` (the benchmark problems of
+  Sects. 3.2.3-3.2.4);
+- :mod:`replica.tasks`: the worlds (the grid world, the 2-D peg, the FMS insertions, the
+  qualitative model, the simulated Zebra ZERO cell with its gymnasium environment);
+- :mod:`replica.agent`: the architecture of chapter 5, which joins the two;
+- :mod:`replica.experiments`: one function per thesis table or figure;
+- :mod:`replica.book`: the book's machinery (figures, plots, the claims ledger, the runs of the
+  notebooks and the site).
 
 Importing the package registers that environment with gymnasium, one id per peg with the
 thesis's timeout (``gymnasium.make("replica/ZebraPegInHole-square-v0", seed=0)``); the cell's
@@ -26,9 +32,9 @@ def _register_gym_ids() -> None:
 
     for peg, (env_id, timeout) in GYM_IDS.items():
         if env_id not in gymnasium.registry:
-            # the entry point is a string: gymnasium imports replica.zebra at make time;
+            # the entry point is a string: gymnasium imports replica.tasks.zebra at make time;
             # no max_episode_steps, the environment truncates by simulated time itself
-            gymnasium.register(env_id, entry_point="replica.zebra.env:PegInHoleEnv",
+            gymnasium.register(env_id, entry_point="replica.tasks.zebra.env:PegInHoleEnv",
                                kwargs={"peg": peg, "timeout": timeout})
 
 

@@ -49,7 +49,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import stats
 
-from ._validation import check_random_state
+from replica._validation import check_random_state
 
 __all__ = [
     "DATA_FILES",

@@ -11,7 +11,7 @@ import atexit
 import os
 import re
 
-from ..figures import MODES
+from replica._project import MODES
 
 _ADDRESS = re.compile(r"(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9._-]*):([0-9]{1,5})")
 

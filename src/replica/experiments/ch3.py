@@ -32,11 +32,11 @@ import pandas as pd
 from sklearn.exceptions import ConvergenceWarning
 from tqdm.auto import tqdm
 
-from .. import datasets
-from ..baselines import LVQ1Classifier, backprop_classifier
-from ..msom import MultiSOMClassifier
-from ..som import SOM, EpochSchedule
-from . import map_tasks, pick_scale
+from replica import datasets
+from replica.experiments import map_tasks, pick_scale
+from replica.learning.baselines import LVQ1Classifier, backprop_classifier
+from replica.learning.msom import MultiSOMClassifier
+from replica.learning.som import SOM, EpochSchedule
 
 __all__ = ["Scale", "SCALES", "SCHEDULE", "MAP_SIDE", "figure_3_2", "figure_3_3_maps",
            "table_3_1", "summarise_table_3_1", "table_3_1_order_claims", "cell_stats",
@@ -50,7 +50,7 @@ MAP_SIDE = {2: 6, 4: 8, 6: 10}
 ONE_SOM_DOUBLE = "One SOM (2x units)"
 
 #: The training schedule chapter 3 leaves open, shared by all its maps: the recipe the thesis
-#: prints for its other maps (see :class:`replica.som.EpochSchedule`).
+#: prints for its other maps (see :class:`replica.learning.som.EpochSchedule`).
 SCHEDULE = dict(ordering_fraction=1 / 11, ordering_alpha=0.2, tuning_alpha=0.04)
 
 

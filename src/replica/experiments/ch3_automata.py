@@ -29,8 +29,9 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from .. import automata, elman, gridworld, qlearning
-from . import pick_scale
+from replica.experiments import pick_scale
+from replica.learning import automata, elman, qlearning
+from replica.tasks import grid_learning, gridworld
 
 __all__ = ["Scale", "SCALES", "ELMAN", "figure_3_5", "figure_3_6_walk", "topology_automata",
            "extract_fsa", "ExtractedFSA", "tracker", "learning_curves", "conditions_table",
@@ -178,21 +179,21 @@ def elman_automata(mappings: dict, mode: str, seed: int) -> dict:
 
 # ---------------------------------------------------------------------------- learning
 def tracker(mapping: gridworld.SensorMapping, condition) -> dict:
-    """Keyword arguments of :func:`replica.qlearning.run_trials` for one condition.
+    """Keyword arguments of :func:`replica.tasks.grid_learning.run_trials` for one condition.
 
     ``condition`` is ``"symbol"`` (the current symbol), ``("window", k)`` (the last k symbols
-    and actions) or an :class:`replica.automata.Automaton`. With an automaton the learner's
+    and actions) or an :class:`replica.learning.automata.Automaton`. With an automaton the learner's
     state is (automaton state, current symbol): the state the earlier readings led to, paired
-    with the reading now (:func:`replica.qlearning.with_current_symbol`), so that merged states
-    of a minimized automaton never hide the current reading.
+    with the reading now (:func:`replica.tasks.grid_learning.with_current_symbol`), so that merged
+    states of a minimized automaton never hide the current reading.
     """
     if condition == "symbol":
         return {}
     if isinstance(condition, tuple) and condition[0] == "window":
         return {"window": int(condition[1])}
     if isinstance(condition, automata.Automaton):
-        table, initial = automata.transition_table_for_learning(condition, qlearning.N_ACTIONS)
-        table, initial = qlearning.with_current_symbol(table, initial, mapping.n_symbols)
+        table, initial = automata.transition_table_for_learning(condition, grid_learning.N_ACTIONS)
+        table, initial = grid_learning.with_current_symbol(table, initial, mapping.n_symbols)
         return {"table": table, "initial": initial}
     raise ValueError(f"unknown condition {condition!r}")
 
@@ -201,14 +202,14 @@ def learning_curves(mapping, condition, mode: str, seed: int, n_runs: int | None
     """``n_runs`` independent learning runs (seeds ``seed``, ``seed + 1``, ...)."""
     kw = tracker(mapping, condition)
     n_runs = scale(mode).n_runs if n_runs is None else n_runs
-    return [qlearning.run_trials(mapping, params=params(mode), random_state=seed + k, **kw)
+    return [grid_learning.run_trials(mapping, params=params(mode), random_state=seed + k, **kw)
             for k in range(n_runs)]
 
 
 def random_policy_steps(mapping, mode: str, seed: int, n_trials: int = 2000) -> float:
     """Mean steps of the uniformly random policy (Q-learning at an infinite temperature)."""
     p = qlearning.QParams(n_trials=n_trials, t_max=1e12, t_min=1e12)
-    return float(qlearning.run_trials(mapping, params=p, random_state=seed).steps.mean())
+    return float(grid_learning.run_trials(mapping, params=p, random_state=seed).steps.mean())
 
 
 def conditions_table(mappings: dict, fsas: dict, topo: dict, mode: str, seed: int,
@@ -228,7 +229,7 @@ def conditions_table(mappings: dict, fsas: dict, topo: dict, mode: str, seed: in
         m = mappings[name]
         kw = tracker(m, cond)
         for s in range(seed, seed + sc.n_seeds):
-            r = qlearning.run_trials(m, params=params(mode), random_state=1000 + s, **kw)
+            r = grid_learning.run_trials(m, params=params(mode), random_state=1000 + s, **kw)
             rows.append({"mapping": name, "condition": label, "seed": s,
                          "last100": float(r.steps[-100:].mean()),
                          "greedy": r.greedy_mean, "states": int(r.Q.shape[0])})

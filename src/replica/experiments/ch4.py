@@ -21,14 +21,25 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .. import peg2d
-from ..metrics import UNKNOWN, confusion_percent, rates
-from ..som import SOM, Phase
-from . import map_tasks, pick_scale
+from replica.experiments import map_tasks, pick_scale
+from replica.learning.metrics import UNKNOWN, confusion_percent, rates
+from replica.learning.som import SOM, Phase
+from replica.tasks import peg2d
+from replica.tasks.peg2d import (
+    FIG_4_1_SEQUENCE,
+    STATES,
+    PegHole,
+    _check_count,
+    _check_states,
+    _check_task,
+    configuration,
+    peg_corners,
+    sensor_point,
+)
 
 __all__ = ["Scale", "SCALES", "FRICTIONLESS_PHASES", "FRICTION_PHASES", "frictionless_map",
            "winner_overlap", "friction_experiments", "friction_runs", "TEST_CONDITIONS",
-           "RETRAIN_STEPS"]
+           "RETRAIN_STEPS", "draw_state", "draw_states", "figure_4_1", "figure_4_2"]
 
 
 @dataclass(frozen=True)
@@ -206,7 +217,7 @@ def friction_runs(mode: str, seed: int, progress: bool = True) -> dict:
 
 # ---------------------------------------------------------------------------- Sect. 4.5.4
 def _table_4_15_seed(job):
-    from .. import qualitative_sensor as qs
+    from replica.tasks.qualitative import sensor as qs
     s, sensor, n = job
     rng = np.random.default_rng([s, 415])
     sets = [_shuffled(*qs.sample(sensor, qs.PERCEPTION_STATES, n, rng), rng) for _ in range(3)]
@@ -223,7 +234,7 @@ def table_4_15(mode: str, seed: int, min_reaction: float = 0.0, progress: bool =
 
     Returns the mean and sd confusion matrices, the accuracy per seed and the first map.
     """
-    from .. import qualitative_sensor as qs
+    from replica.tasks.qualitative import sensor as qs
 
     sc = scale(mode)
     n = sc.n_perception
@@ -239,3 +250,99 @@ def table_4_15(mode: str, seed: int, min_reaction: float = 0.0, progress: bool =
     sd = pd.concat(confs).groupby(level=0, sort=False).std(
         ddof=1 if len(confs) > 1 else 0).reindex(mean.index)
     return {"mean": mean, "sd": sd, "accuracy": pd.DataFrame(acc), "first": first}
+
+
+# ---------------------------------------------------------------------------- figures
+def draw_state(ax, task: PegHole, state: str, theta: float | None = None,
+               position: float | None = None, *, arrows: bool = True, title: str | None = None,
+               arrow_length: float = 0.5, xlim=(-1.9, 1.9), ylim=(-1.0, 2.5),
+               peg_color: str = "#9ecae1", force_color: str = "crimson"):
+    """Draw one pose of ``state`` (see :func:`configuration` for ``theta`` and ``position``):
+    the hole material, the peg, the sensor ``S``, the contact points and, with ``arrows``, the
+    frictionless reaction on the peg at each contact (an arrow from the material side to the
+    contact point). ``title`` defaults to the state's name. Returns the configuration."""
+    from matplotlib.patches import Polygon
+
+    cfg = configuration(task, state, theta, position)
+    half = task.hole_width / 2
+    x0, x1 = xlim
+    y0, _ = ylim
+    far = 10.0 * max(abs(x0), abs(x1), abs(y0), 1.0)
+    for sgn in (-1.0, 1.0):
+        block = [(sgn * half, 0.0), (sgn * far, 0.0), (sgn * far, -far), (sgn * half, -far)]
+        ax.add_patch(Polygon(block, closed=True, facecolor="0.82", edgecolor="0.25", lw=1.2,
+                             hatch="///", zorder=1))
+    corners = peg_corners(task, cfg["theta"], cfg["BL"])
+    ax.add_patch(Polygon(corners, closed=True, facecolor=peg_color, edgecolor="k", lw=1.2,
+                         zorder=2))
+    S = sensor_point(task, cfg["theta"], cfg["BL"])
+    ax.plot(*S, "s", color="k", ms=5, zorder=3)
+    ax.annotate("S", S, xytext=(4, 4), textcoords="offset points", fontsize=8)
+    for P, nrm in zip(cfg["points"], cfg["normals"]):
+        if arrows:
+            ax.annotate("", xy=P, xytext=P - arrow_length * nrm, zorder=4,
+                        arrowprops={"arrowstyle": "-|>", "color": force_color, "lw": 2.0,
+                                    "mutation_scale": 14, "shrinkA": 0, "shrinkB": 0})
+        ax.plot(*P, "o", color=force_color, ms=5, zorder=5)
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_title(state if title is None else title)
+    ax.text(0.03, 0.96, f"θ = {np.rad2deg(cfg['theta']):.1f}°", transform=ax.transAxes,
+            ha="left", va="top", fontsize=8)
+    return cfg
+
+
+def draw_states(task: PegHole, states, thetas=None, positions=None, *, ncols: int = 3,
+                titles=None, panel_size=(2.8, 2.9), suptitle: str | None = None, **kw):
+    """A grid of :func:`draw_state` panels, one per state; ``thetas`` (radians) and
+    ``positions`` per panel (None: defaults). Returns the Figure."""
+    import matplotlib.pyplot as plt
+
+    names = _check_states(states)
+    ncols = _check_count(ncols, "ncols")
+    k = len(names)
+    thetas = [None] * k if thetas is None else list(thetas)
+    positions = [None] * k if positions is None else list(positions)
+    titles = [None] * k if titles is None else list(titles)
+    for name, seq in (("thetas", thetas), ("positions", positions), ("titles", titles)):
+        if len(seq) != k:
+            raise ValueError(f"{name} must have one entry per state ({k}), got {len(seq)}")
+    ncols = min(ncols, k)
+    nrows = -(-k // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(panel_size[0] * ncols,
+                                                     panel_size[1] * nrows), squeeze=False)
+    for ax, s, t, p, ti in zip(axes.flat, names, thetas, positions, titles):
+        draw_state(ax, task, s, t, p, title=ti, **kw)
+    for ax in list(axes.flat)[k:]:
+        ax.set_axis_off()
+    if suptitle:
+        fig.suptitle(suptitle)
+    fig.tight_layout()
+    return fig
+
+
+def figure_4_1(task: PegHole | None = None, sequence=FIG_4_1_SEQUENCE):
+    """Fig. 4.1: a sequence of contacts during an insertion (default p4 -> p2 -> p3 -> p5 ->
+    p6, :data:`FIG_4_1_SEQUENCE`), with the reaction forces on the peg."""
+    task = PegHole() if task is None else task
+    _check_task(task)
+    states = [s for s, _, _ in sequence]
+    thetas = [np.deg2rad(t) if t is not None else None for _, t, _ in sequence]
+    positions = [p for _, _, p in sequence]
+    titles = [f"{i + 1}. {s}" for i, s in enumerate(states)]
+    return draw_states(task, states, thetas, positions, ncols=len(states), titles=titles,
+                       suptitle="Sequence of contacts during an insertion: "
+                                + " → ".join(states)
+                                + f" (clearance {100 * task.clearance:g}%)")
+
+
+def figure_4_2(task: PegHole | None = None):
+    """Fig. 4.2: the six contact states p1-p6 (2 x 3), each at the middle of its tilt range."""
+    task = PegHole() if task is None else task
+    _check_task(task)
+    return draw_states(task, STATES, ncols=3,
+                       suptitle=f"Contact states of the 2-D peg (clearance "
+                                f"{100 * task.clearance:g}%, h = {task.height_ratio:g} w)")

@@ -1,7 +1,7 @@
 """Chapter 4, Sect. 4.4: monitoring tool insertions in a flexible manufacturing cell with SOMs.
 
 The thesis's recordings are lost; the insertions come from the simulated stand-in
-:mod:`replica.fms`. One function per figure or experiment:
+:mod:`replica.tasks.fms`. One function per figure or experiment:
 
 * :func:`figure_4_23`: one insertion into the machining centre's exchanger per offset 0, +1, +2,
   +3 mm (the six raw signals).
@@ -31,9 +31,9 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from .. import fms
-from ..som import SOM, Phase
-from . import map_tasks, pick_scale
+from replica.experiments import map_tasks, pick_scale
+from replica.learning.som import SOM, Phase
+from replica.tasks import fms
 
 __all__ = ["Scale", "SCALES", "scale", "MAPS", "offset_label", "figure_4_23", "dataset",
            "train_map", "partition", "summed_activation", "snapshots", "detection_table",
@@ -104,9 +104,9 @@ def _runs(variant: str, offsets: tuple, repeats: int, seed: int) -> tuple:
 def dataset(variant: str, offsets, repeats: int, seed: int) -> dict:
     """``repeats`` simulated insertions per offset, stacked for the map.
 
-    Returns ``runs`` (the :class:`replica.fms.Insertion` objects), ``labels`` (the offset label
-    of each run), ``X`` (all samples' unit-length features), ``y`` (their region labels: B, E or
-    the offset), ``run`` (the run index of each sample) and ``seated`` (share of seated runs per
+    Returns ``runs`` (the :class:`replica.tasks.fms.Insertion` objects), ``labels`` (the offset
+    label of each run), ``X`` (all samples' unit-length features), ``y`` (their region labels: B, E
+    or the offset), ``run`` (the run index of each sample) and ``seated`` (share of seated runs per
     label).
     """
     offsets = tuple(offsets)

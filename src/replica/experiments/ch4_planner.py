@@ -32,10 +32,11 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from .. import qualitative as q
-from .. import qualitative_sensor as qs
-from .._validation import check_random_state
-from ..qualitative_plan import (
+from replica._validation import check_random_state
+from replica.experiments import map_tasks, pick_scale
+from replica.tasks import qualitative as q
+from replica.tasks.qualitative import sensor as qs
+from replica.tasks.qualitative.plan import (
     LOOP,
     PERCEPTION_PLAN,
     POSITION_PLAN,
@@ -43,7 +44,6 @@ from ..qualitative_plan import (
     position_observer,
     simulate,
 )
-from . import map_tasks, pick_scale
 
 __all__ = ["TASK", "MAX_ACTIONS", "CLEARANCES", "CAPS", "Scale", "SCALES", "scale",
            "task_with_clearance", "clearance_of", "left_of_hole", "backstep_check",

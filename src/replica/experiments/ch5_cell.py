@@ -16,9 +16,18 @@ import numpy as np
 import pandas as pd
 from scipy import signal
 
-from ..agent import offset_octant
-from ..zebra import EQ_5_1, KGF, PEGS, Cell, ForceSensor, PegInHoleEnv, Scene, butterworth
-from . import pick_scale
+from replica.agent import offset_octant
+from replica.experiments import pick_scale
+from replica.tasks.zebra import (
+    EQ_5_1,
+    KGF,
+    PEGS,
+    Cell,
+    ForceSensor,
+    PegInHoleEnv,
+    Scene,
+    butterworth,
+)
 
 __all__ = ["Scale", "SCALES", "scale", "towards_hole_policy", "typical_insertion",
            "contact_correlations", "correlation_survey", "spectra", "eq_5_1_table",
@@ -173,7 +182,7 @@ def correlation_survey(mode: str, seed: int = 0) -> pd.DataFrame:
 
 
 def _capture_task(job):
-    from ..zebra import ControlParams
+    from replica.tasks.zebra import ControlParams
     edge, gain, trials, timeout, seed = job
     env = PegInHoleEnv(Scene(peg="cylinder", edge_break=edge),
                        ControlParams(tangential_gain=gain), timeout=timeout, seed=seed)
@@ -197,7 +206,7 @@ def capture_sensitivity(mode: str, seed: int = 0, timeout: float = 20.0,
     :data:`CAPTURE_GAINS`), the two estimates that set how far off the hole the simulated peg
     is still caught. One row per configuration: trials, successes (%) and the median time of
     the successful trials (s). The same trial starts serve every configuration."""
-    from . import map_tasks
+    from replica.experiments import map_tasks
 
     sc = scale(mode)
     grid = [(e, g) for e in CAPTURE_EDGES for g in CAPTURE_GAINS]
@@ -297,7 +306,7 @@ def eq_5_1_table() -> pd.DataFrame:
 def kinematic_frames(q=None) -> dict:
     """Joint origins and axes, wrist centre and tool point of the arm at joint vector ``q``
     (default: the task pose above the hole), in the base frame, for the drawing of Fig. A.1."""
-    from ..zebra.kinematics import _forward
+    from replica.tasks.zebra.kinematics import _forward
 
     cell = Cell(Scene())
     ch = cell.chain
@@ -309,7 +318,7 @@ def kinematic_frames(q=None) -> dict:
 
 def render_views(mode: str) -> dict:
     """The pictures of the simulated cell, keyed by thesis id: RGB arrays."""
-    from ..zebra import render
+    from replica.tasks.zebra import render
 
     w, h = scale(mode).render_size
     out = {}

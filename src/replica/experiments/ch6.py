@@ -39,8 +39,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import automata, elman
-from ..agent import (
+from replica.agent import (
     N_UNITS,
     PEG_ACTIONS,
     LearningPolicy,
@@ -48,12 +47,12 @@ from ..agent import (
     Perception,
     QLearner,
     SOMFeatures,
-    _checkpoint_files,
     run_trials,
 )
-from . import ch5, pick_scale
-from .ch6_deep import DeepRLObservation, deep_rl_available, deep_run
-from .ch6_features import (
+from replica.agent.runner import _checkpoint_files
+from replica.experiments import ch5, pick_scale
+from replica.experiments.ch6_deep import DeepRLObservation, deep_rl_available, deep_run
+from replica.experiments.ch6_features import (
     GRID_SHAPE,
     AutomatonFeatures,
     GridFeatures,
@@ -61,6 +60,7 @@ from .ch6_features import (
     KMeansFeatures,
     ResettingEnv,
 )
+from replica.learning import automata, elman
 
 __all__ = ["Scale", "SCALES", "scale", "CONDITIONS", "TABULAR", "DEEP", "GRID_SHAPE",
            "GridFeatures", "KMeansFeatures", "AutomatonFeatures", "HistoryPerception",
@@ -154,13 +154,13 @@ def _code_hash() -> str:
     the deep learners (:mod:`.ch6_features`, :mod:`.ch6_deep`), the Elman network and the
     automata (without docstrings and comments), chapter 5's learner and cell (its source
     hash) and the diagnostics' sensing samples (their key)."""
-    from .ch5_diagnostics import _computation_key
+    from replica.experiments.ch5_diagnostics import _computation_key
 
     here = Path(__file__).resolve()
     h = hashlib.sha256(f"{ch5._source_hash()} {_computation_key()}".encode())
     h.update(ch5._named_code_key(__name__, _CACHED_CODE).encode())
     for f in (here.parent / "ch6_features.py", here.parent / "ch6_deep.py",
-              here.parents[1] / "elman.py", here.parents[1] / "automata.py"):
+              *(here.parents[1] / "learning" / f for f in ("elman.py", "automata.py", "_dfa.py"))):
         h.update(f.name.encode())
         h.update(ch5._code_key(f))
     return h.hexdigest()[:8]
@@ -204,7 +204,7 @@ def _record_task(peg: str, mode: str, seed: int) -> Path:
     path = _folder(mode) / f"samples_{peg}_{_run_tag(sc, mode, peg, 'record')}_s{seed}.csv"
     if path.is_file():
         return path
-    from .ch5_diagnostics import sensing_samples
+    from replica.experiments.ch5_diagnostics import sensing_samples
 
     df = sensing_samples(ch5._env(peg, _timeout(mode, peg)), sc.record_trials,
                          seed=ch5._key(f"ch6_record_{peg}", seed))
@@ -259,7 +259,7 @@ def extract_automaton(peg: str, mode: str, seed: int = 0) -> ExtractedAutomaton:
     units; 2 hidden units; learning rate 0.04 and momentum 0.7 as in Sect. 3.5.3) learns to
     predict the next winner of :func:`record_sequences`; its hidden states on the training
     sequences, partitioned into ``intervals`` per unit, give an NFA that is determinised and
-    minimised (:mod:`replica.automata`). Computed once per process and cache folder."""
+    minimised (:mod:`replica.learning.automata`). Computed once per process and cache folder."""
     return _extract(peg, mode, int(seed), str(_folder(mode)))
 
 
@@ -315,8 +315,12 @@ def information_table(mode: str) -> pd.DataFrame:
     ``I`` and ``share`` (``I / H``). Plug-in estimates grow with the number of values a source
     takes; the four features take about 20 to 24 each, so they compare on about equal
     terms."""
-    from ..agent import offset_octant
-    from .ch5_diagnostics import CONTACT_FZ, conditional_entropy_bits, entropy_bits
+    from replica.agent import offset_octant
+    from replica.experiments.ch5_diagnostics import (
+        CONTACT_FZ,
+        conditional_entropy_bits,
+        entropy_bits,
+    )
 
     sc = scale(mode)
     rows = []

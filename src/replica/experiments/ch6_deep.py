@@ -10,7 +10,7 @@ import gymnasium
 import numpy as np
 import pandas as pd
 
-from ..agent import LOG_COLUMNS, trial_streams
+from replica.agent import LOG_COLUMNS, trial_streams
 
 __all__ = ["deep_rl_available", "OBS_UNITS", "DeepRLObservation", "deep_run"]
 
@@ -69,7 +69,7 @@ class DeepRLObservation(gymnasium.Wrapper):
 def deep_run(algorithm: str, env, n: int, seed_key, seed: int) -> pd.DataFrame:
     """``n`` trials of SB3's ``DQN`` or ``PPO`` (``algorithm`` ``"dqn"`` or ``"ppo"``; the
     documented defaults, MlpPolicy, one CPU thread, ``seed`` for the library) learning in
-    ``env`` (a :class:`replica.zebra.PegInHoleEnv` with its timeout), trial ``k`` starting
+    ``env`` (a :class:`replica.tasks.zebra.PegInHoleEnv` with its timeout), trial ``k`` starting
     from the reset seed of :func:`replica.agent.trial_streams` of ``(seed_key, k)``; the trial
     log (the columns of :data:`replica.agent.LOG_COLUMNS`, temperature NaN)."""
     if algorithm not in ("dqn", "ppo"):

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import automata
-from ..agent import N_UNITS, LocationRegions, SOMFeatures
+from replica.agent import N_UNITS, LocationRegions, SOMFeatures
+from replica.learning import automata
 
 __all__ = ["GRID_SHAPE", "GridFeatures", "KMeansFeatures", "AutomatonFeatures",
            "HistoryPerception", "ResettingEnv"]
@@ -120,14 +120,14 @@ class AutomatonFeatures:
     Before the first reading of a trial the automaton is in its initial state (:meth:`reset`);
     each reading's winner takes it along its transition. A transition the automaton has no
     entry for re-synchronises as if the trial had started at that winner, and failing that goes
-    to an extra *unknown* state (:func:`replica.automata.transition_table_for_learning`), so
-    there are ``n_states + 1`` features. The feature is the state after the current reading:
-    what the network's hidden state, partitioned, keeps of the winners so far.
+    to an extra *unknown* state (:func:`replica.learning.automata.transition_table_for_learning`),
+    so there are ``n_states + 1`` features. The feature is the state after the current reading: what
+    the network's hidden state, partitioned, keeps of the winners so far.
     """
 
     def __init__(self, automaton: automata.Automaton, winner: SOMFeatures):
         if not isinstance(automaton, automata.Automaton):
-            raise TypeError(f"automaton must be a replica.automata.Automaton, got "
+            raise TypeError(f"automaton must be a replica.learning.automata.Automaton, got "
                             f"{type(automaton).__name__}")
         if len(automaton.alphabet) != winner.n_features:
             raise ValueError(f"the automaton reads {len(automaton.alphabet)} symbols, the map "
@@ -175,7 +175,7 @@ class HistoryPerception:
         return self.features.n_features * self.regions.n_regions
 
     def settings(self) -> dict:
-        from ..agent import settings_of
+        from replica.agent import settings_of
         return {"features": settings_of(self.features), "regions": settings_of(self.regions)}
 
     def reset(self) -> None:

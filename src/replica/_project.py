@@ -1,0 +1,28 @@
+"""Where the project lives and which run modes it knows: the two facts every layer needs (the
+experiments' caches, the worlds' data files, the book's outputs)."""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+__all__ = ["MODES", "project_root"]
+
+#: the scales of a book run: smoke (seconds, for tests), quick (minutes, for CI), full
+MODES = ("smoke", "quick", "full")
+
+
+def project_root(start: str | os.PathLike | None = None) -> Path:
+    """The project folder: ``$REPLICA_PROJECT_ROOT``, else the nearest folder at or above
+    ``start`` (default: the working directory) holding a ``pyproject.toml`` of ``replica``."""
+    env = os.environ.get("REPLICA_PROJECT_ROOT")
+    if env:
+        return Path(env).resolve()
+    here = Path(start or os.getcwd()).resolve()
+    for p in (here, *here.parents):
+        f = p / "pyproject.toml"
+        if f.is_file() and re.search(r'^name\s*=\s*"replica"', f.read_text(), re.M):
+            return p
+    raise FileNotFoundError(
+        f"no replica project found at or above {here}; set REPLICA_PROJECT_ROOT")

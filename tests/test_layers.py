@@ -1,0 +1,149 @@
+"""The package's layers (GUIDE "Layers"): each subpackage imports only from the ones below it.
+
+Order, lowest first: the shared base (``_validation``, ``_project``, ``datasets``), then
+``learning`` (the algorithms), ``tasks`` (the worlds), ``agent`` (chapter 5's architecture),
+``experiments`` (one function per thesis artifact) and ``book`` (figures, plots, ledger, runs,
+site). Every import counts, those inside functions included, relative ones resolved.
+"""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+#: the layers, lowest first; a module's layer is its first package under replica/
+LAYERS = ("base", "learning", "tasks", "agent", "experiments", "book")
+BASE = {"_validation", "_project", "datasets"}
+MAX_LINES = 700
+
+
+def _layer(module: str) -> str | None:
+    """The layer of ``replica.<...>`` (None for the package itself, which sits above all)."""
+    parts = module.split(".")
+    if parts[0] != "replica" or len(parts) == 1:
+        return None
+    top = parts[1]
+    if top in BASE:
+        return "base"
+    if top in LAYERS:
+        return top
+    raise ValueError(f"{module}: not in any layer; add it to LAYERS or BASE")
+
+
+def _module_name(path: Path, root: Path) -> tuple[str, bool]:
+    rel = path.relative_to(root).with_suffix("")
+    parts = list(rel.parts)
+    is_pkg = parts[-1] == "__init__"
+    return ".".join(parts[:-1] if is_pkg else parts), is_pkg
+
+
+def _imports(path: Path, root: Path):
+    """(line, imported module) for every import of ``path``, relative ones made absolute."""
+    here, is_pkg = _module_name(path, root)
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                yield node.lineno, a.name
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here.split(".")[: None if is_pkg else -1]
+                base = base[: len(base) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module
+            # "from replica import tasks" imports the subpackage tasks
+            for a in node.names:
+                yield node.lineno, (f"{mod}.{a.name}" if mod == "replica" else mod)
+
+
+def layer_violations(root: Path) -> list[str]:
+    """Every import under ``root``/replica of a module in a higher layer than the importer's."""
+    out = []
+    for path in sorted((root / "replica").rglob("*.py")):
+        mine = _layer(_module_name(path, root)[0])
+        if mine is None:
+            continue
+        for line, mod in _imports(path, root):
+            theirs = _layer(mod) if mod.startswith("replica") else None
+            if theirs is not None and LAYERS.index(theirs) > LAYERS.index(mine):
+                out.append(f"{path.relative_to(root)}:{line}: {mine} imports {mod} ({theirs})")
+    return out
+
+
+def test_no_module_imports_a_higher_layer():
+    assert layer_violations(SRC) == []
+
+
+@pytest.fixture
+def tree_with_back_imports(tmp_path):
+    """A package tree shaped like replica's, with two back-imports and two allowed imports."""
+    files = {
+        "replica/__init__.py": "",
+        "replica/_validation.py": "",
+        "replica/learning/__init__.py": "",
+        "replica/learning/som.py": "from replica._validation import x\n"
+                                   "def f():\n    from replica.book import figures\n",
+        "replica/tasks/__init__.py": "",
+        "replica/tasks/peg2d.py": "from ..learning.som import SOM\nfrom ..agent import run\n",
+        "replica/agent/__init__.py": "",
+        "replica/book/__init__.py": "",
+        "replica/book/figures.py": "from replica.experiments import ch5\n",
+    }
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    return tmp_path
+
+
+def test_the_check_finds_back_imports(tree_with_back_imports):
+    found = layer_violations(tree_with_back_imports)
+    assert found == [
+        "replica/learning/som.py:3: learning imports replica.book (book)",
+        "replica/tasks/peg2d.py:2: tasks imports replica.agent (agent)",
+    ]
+
+
+def test_a_module_outside_every_layer_is_an_error(tree_with_back_imports):
+    (tree_with_back_imports / "replica" / "misc.py").write_text("")
+    with pytest.raises(ValueError, match="replica.misc: not in any layer"):
+        layer_violations(tree_with_back_imports)
+
+
+def test_no_module_is_over_700_lines():
+    long = {str(p.relative_to(SRC)): n for p in (SRC / "replica").rglob("*.py")
+            if (n := len(p.read_text().splitlines())) > MAX_LINES}
+    assert long == {}
+
+
+@pytest.mark.parametrize("package, names", [
+    ("replica.learning", ["SOM", "MultiSOMClassifier", "LVQ1Classifier", "ElmanNetwork",
+                          "Automaton", "minimize", "QParams", "boltzmann_probabilities"]),
+    ("replica.tasks", ["SensorMapping", "PegHole", "QualitativeTask", "run_trials"]),
+    ("replica.tasks.qualitative", ["QualitativeTask", "state_graph", "table_4_13"]),
+    ("replica.agent", ["SOMFeatures", "Perception", "QLearner", "run_trials"]),
+    ("replica.experiments.ch5", ["run_all", "figure_5_14", "sweep", "cache_dir"]),
+    ("replica.book.plotting", ["som_grid", "success_blocks", "condition_curves"]),
+])
+def test_each_subpackage_re_exports_its_public_names(package, names):
+    import importlib
+
+    mod = importlib.import_module(package)
+    assert set(names) <= set(mod.__all__)
+    for name in mod.__all__:
+        assert getattr(mod, name) is not None, f"{package}.{name}"
+
+
+def test_the_cell_loads_only_when_asked():
+    """``replica.tasks`` names the MuJoCo cell's classes without importing MuJoCo."""
+    import subprocess
+    import sys
+
+    code = ("import sys, replica.tasks as t; assert 'mujoco' not in sys.modules; "
+            "t.PegInHoleEnv; assert 'mujoco' in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)
+    import replica.tasks as t
+
+    with pytest.raises(AttributeError, match="no attribute 'NoSuchCell'"):
+        t.NoSuchCell  # noqa: B018
