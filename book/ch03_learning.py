@@ -137,7 +137,7 @@ for p, v in panels.items():
 # %%
 f33 = ch3.figure_3_3_maps(mode, seed)
 fig = plotting.data_and_maps_2d(f33["X"], f33["y"], f33["maps"], seed=seed)
-replica.book.figures.save(fig, "fig3.3")
+replica.book.figures.save(fig, "fig3.3");
 
 # %% [markdown]
 # ## Table 3.1 — % test error on the two-class problems
@@ -149,14 +149,14 @@ replica.book.figures.save(fig, "fig3.3")
 # %%
 runs = ch3.table_3_1(mode, seed)
 t31 = ch3.summarise_table_3_1(runs, thesis)
-replica.book.figures.save(t31, "tab3.1")
+replica.book.figures.save(t31, "tab3.1");
 
 # %%
 # the thesis's own columns; its BP and LVQ columns are cited (t31's "BP cited", "LVQ cited")
 own31 = {m: {(p, int(d)): ch3.cited_table_3_1(thesis, m, p, int(d))
              for p, d in zip(t31.problem, t31.d)} for m in ("One SOM", "MSOM(1)", "MSOM(2)")}
 fig = plotting.table_3_1_errors(t31, own31)
-replica.book.figures.save(fig, "tab3.1")
+replica.book.figures.save(fig, "tab3.1");
 
 # %% [markdown]
 # ### Claims of Table 3.1
@@ -332,7 +332,7 @@ ax.set_xticks(range(8), [f"{a}\nQ={q:g}" for a, q in zip(b.action[:8], b.Q[:8])]
 ax.set_ylabel("probability of the action")
 ax.legend(fontsize=8)
 fig.tight_layout()
-replica.book.figures.save(fig, "fig3.5")
+replica.book.figures.save(fig, "fig3.5");
 
 # %% [markdown]
 # ## Figs. 3.6 and 3.7 — the example walk and the two sensor mappings

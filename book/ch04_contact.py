@@ -63,7 +63,7 @@ WHY_P1P4 = ("the angle input does separate p1 from p4*, but without it they shar
 
 # %%
 replica.book.figures.save(ch4.figure_4_1(task), "fig4.1")
-replica.book.figures.save(ch4.figure_4_2(task), "fig4.2")
+replica.book.figures.save(ch4.figure_4_2(task), "fig4.2");
 
 # %% [markdown]
 # ## Frictionless simulation (Sect. 4.3.1)
@@ -194,7 +194,7 @@ ax.axhline(cell("tab4.9")[0], ls="--", color="0.4", label=f"new map ({cell('tab4
 ax.set_xlabel("retraining steps at mu = 0.8")
 ax.set_ylabel("% correct")
 ax.legend(fontsize=8)
-replica.book.figures.save(fig, "fig4.16")
+replica.book.figures.save(fig, "fig4.16");
 
 # %% [markdown]
 # ### Claims of Sects. 4.3.2-4.3.5
@@ -415,7 +415,7 @@ prun, rd = ch45.perception_run(task, q.Pose(-2.0, 1.0, best.alpha), sensor, som,
                                initial_left=2 * task.Wh + 0.0123, random_state=seed)
 fig = qf.figure_4_40(rd, title=f"perception-based run: {prun.outcome}, {len(prun.actions)} "
                      f"actions; the readings the plan sensed (reactions 2-5 kgf)")
-replica.book.figures.save(fig, "fig4.40")
+replica.book.figures.save(fig, "fig4.40");
 
 # %% [markdown]
 # ### The choices the text leaves open: clearance, the cap on a run, the starts
@@ -597,7 +597,7 @@ display(claims.assume(
 # %%
 sig = ch4_fms.figure_4_23(mode, seed)
 replica.book.figures.save(plotting.insertion_signals(
-    sig, suptitle="machining centre (simulated): filtered signals, weight included"), "fig4.23")
+    sig, suptitle="machining centre (simulated): filtered signals, weight included"), "fig4.23");
 
 # %% [markdown]
 # ### Figs. 4.24 and 4.25: the 14×8 map of the machining centre
@@ -662,7 +662,7 @@ pal["seated"].rename("share of seated insertions").to_frame().T
 after = (1, 3, 6, 12)
 frames = ch4_fms.snapshots(pal["maps"]["11x9"]["som"], pal["snapshot_runs"], after)
 replica.book.figures.save(plotting.activation_snapshots(
-    pal["maps"]["11x9"]["som"], frames, after, suptitle="11x9 map, pallet: snapshots"), "fig4.28")
+    pal["maps"]["11x9"]["som"], frames, after, suptitle="11x9 map, pallet: snapshots"), "fig4.28");
 
 # %% [markdown]
 # ### Resolution, early detection and the unknown-state warning

@@ -169,7 +169,7 @@ for col, style in (("raw", dict(color="0.75", lw=0.8)), ("true", dict(color="k",
 ax.set_xlabel("time (s)")
 ax.set_ylabel("Fz (kgf)")
 ax.legend(ncol=4, fontsize=8)
-replica.book.figures.save(fig, "ch5.2-filters")
+replica.book.figures.save(fig, "ch5.2-filters");
 
 # %% [markdown]
 # ## How far off the hole the peg is still caught
@@ -245,7 +245,7 @@ ax.set_ylabel("y (m)")
 ax.set_zlabel("z (m)")
 ax.set_box_aspect((1, 0.6, 1))
 ax.view_init(elev=15, azim=-70)
-replica.book.figures.save(fig, "figA.1")
+replica.book.figures.save(fig, "figA.1");
 
 # %% [markdown]
 # ## Sect. 5.3: learning to insert
@@ -719,7 +719,7 @@ for name, peg_random, rated in (("cylinder", "cyl_random_long", sc5.cyl_timeout)
                  "learning, first 500 (%)": ch5.success_rate(log, within=rated, first=500),
                  "learning, last 500 (%)": ch5.success_rate(log, within=rated, last=500)})
 comparison = pd.DataFrame(rows)
-replica.book.figures.save(comparison, "ch5.3-learning-vs-random")
+replica.book.figures.save(comparison, "ch5.3-learning-vs-random");
 
 # %% [markdown]
 # What the learner makes of it, measured above: the rows of "Why it learns" give, for each
