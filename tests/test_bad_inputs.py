@@ -180,6 +180,11 @@ def _qual():
     return qualitative, qualitative.QualitativeTask()
 
 
+def _qual_figures():
+    from replica.experiments import ch4_qualitative
+    return ch4_qualitative
+
+
 CASES += [
     ("control float cycles", lambda: ControlParams(sense_cycles=55.0), TypeError,
      "sense_cycles counts control cycles: it must be an int, got float"),
@@ -199,9 +204,9 @@ CASES += [
      ValueError, "BL must be a point"),
     ("peg tilt text", lambda: _peg()[0].contacts(_peg()[1], "a", (0.0, 0.0)), TypeError,
      "theta must be one number"),
-    ("region map NaN alpha", lambda: _qual()[0].region_map(_qual()[1], [0.0], [1.0], NAN),
+    ("region map NaN alpha", lambda: _qual_figures().region_map(_qual()[1], [0.0], [1.0], NAN),
      ValueError, "alpha must be a finite number"),
-    ("region map NaN X", lambda: _qual()[0].region_map(_qual()[1], [NAN], [1.0], 0.1),
+    ("region map NaN X", lambda: _qual_figures().region_map(_qual()[1], [NAN], [1.0], 0.1),
      ValueError, "X and Y must be finite"),
     ("rates empty", lambda: rates([], [], ["p1"]), ValueError, "no samples"),
     ("rates length", lambda: rates(["p1"], ["p1", "p2"], ["p1"]), ValueError,
@@ -494,7 +499,7 @@ CASES += [
      TypeError, 'features must be callable with an integer n_f'),
     ('agent features type',
      lambda: agent.SOMFeatures("som"),
-     TypeError, 'som must be a replica\\.som\\.SOM, got str'),
+     TypeError, 'som must be a replica\\.learning\\.SOM, got str'),
     ('agent random actions',
      lambda: agent.RandomPolicy(0),
      ValueError, 'n_actions must be a positive integer, got 0'),

@@ -53,7 +53,7 @@ class SOMFeatures:
 
     def __init__(self, som: SOM, center=None, scale=None):
         if not isinstance(som, SOM):
-            raise TypeError(f"som must be a replica.learning.som.SOM, got {type(som).__name__}")
+            raise TypeError(f"som must be a replica.learning.SOM, got {type(som).__name__}")
         cb = getattr(som, "codebook_", None)
         if cb is None:
             raise ValueError("som has no codebook: train it (fit) before using it as a "

@@ -127,7 +127,7 @@ class AutomatonFeatures:
 
     def __init__(self, automaton: automata.Automaton, winner: SOMFeatures):
         if not isinstance(automaton, automata.Automaton):
-            raise TypeError(f"automaton must be a replica.learning.automata.Automaton, got "
+            raise TypeError(f"automaton must be a replica.learning.Automaton, got "
                             f"{type(automaton).__name__}")
         if len(automaton.alphabet) != winner.n_features:
             raise ValueError(f"the automaton reads {len(automaton.alphabet)} symbols, the map "
