@@ -16,6 +16,8 @@ __all__ = ["SOMFeatures", "LocationRegions", "Perception", "perception_for", "se
 
 #: the SOM of Sect. 5.3: 6 x 4 units
 N_UNITS = 24
+#: actions per peg: 8 directions, plus 2 rotations where the peg is not round
+PEG_ACTIONS = {"cylinder": 8, "square": 10, "triangle": 10}
 
 
 def _check_positive(name, value, integer=False):
@@ -217,10 +219,6 @@ def perception_for(som: SOM, peg: str, frame_yaw_deg: float = 0.0, center=None,
     n_seg = 1 if peg == "cylinder" else 3
     return Perception(SOMFeatures(som, center, scale),
                       LocationRegions(n_angle_segments=n_seg, frame_yaw_deg=frame_yaw_deg))
-
-
-#: actions per peg: 8 directions, plus 2 rotations where the peg is not round
-PEG_ACTIONS = {"cylinder": 8, "square": 10, "triangle": 10}
 
 
 def settings_of(obj) -> dict | str:

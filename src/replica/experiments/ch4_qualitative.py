@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from replica.experiments.ch4 import draw_state
 from replica.learning.som import SOM
 from replica.tasks import peg2d
 from replica.tasks.qualitative.graph import state_graph
@@ -470,8 +471,6 @@ def figure_4_37(sensor: ForceSensor | None = None, state: str = "P2",
         magnitudes = [0.6 * sensor.max_reaction] * N_CONTACTS[state]
     task = sensor.task
     fig, ax = plt.subplots(figsize=(5.0, 5.2))
-    from replica.experiments.ch4 import draw_state
-
     cfg = draw_state(ax, task, CONTACT_STATES[state], theta, position, arrows=False,
                            xlim=(-2.2, 2.2), ylim=(-1.6, 2.9),
                            title=f"Simulated force sensor ({state}, θ = {theta_deg:g}°)")

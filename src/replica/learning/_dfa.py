@@ -17,9 +17,6 @@ __all__ = ["Automaton", "minimize", "GOAL"]
 GOAL = -1
 
 
-_EIGHT = np.ones((3, 3), dtype=int)
-
-
 # ---------------------------------------------------------------------- validation helpers
 def _check_alphabet(alphabet, name: str = "alphabet") -> tuple[str, ...]:
     if isinstance(alphabet, str):

@@ -71,7 +71,6 @@ import numpy as np
 from scipy import ndimage
 
 from replica.learning._dfa import (
-    _EIGHT,
     GOAL,
     Automaton,
     _bfs,
@@ -87,6 +86,9 @@ from replica.learning._dfa import (
 __all__ = ["Automaton", "NFAutomaton", "minimize", "cell_fsa", "topology_fsa", "regions",
            "region_adjacency", "region_symbols", "from_transitions", "is_sublanguage",
            "transition_table_for_learning", "GOAL"]
+
+#: 8-connectivity of the grid's regions (Eq. 3.22)
+_EIGHT = np.ones((3, 3), dtype=int)
 
 
 # ---------------------------------------------------------------------- non-deterministic

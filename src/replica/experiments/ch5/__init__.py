@@ -93,7 +93,6 @@ from replica.experiments.ch5.graph import (
     run_all,
 )
 from replica.experiments.ch5.runs import (
-    _TASK_CACHE_ROOT,
     LEARNER,
     LEARNING,
     OTHER_HOLE_XY,
@@ -108,7 +107,6 @@ from replica.experiments.ch5.runs import (
     LearningRun,
     Scale,
     SOMMap,
-    _cache_root,
     _code_key,
     _env,
     _key,
@@ -120,7 +118,6 @@ from replica.experiments.ch5.runs import (
     _source_hash,
     _tag,
     _timeout,
-    _without_docstrings,
     cache_dir,
     evaluation,
     learning_run,

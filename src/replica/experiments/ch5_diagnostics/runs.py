@@ -291,8 +291,8 @@ _CACHED_CODE = ("sensing_samples", "_peg_contact_positions", "oracle_policy", "O
 def _computation_key() -> str:
     """A short hash of the code in :data:`_CACHED_CODE`, without docstrings and comments."""
     from replica.experiments.ch5 import _named_code_key
-    from replica.experiments.ch5_diagnostics import controls, sensing
-    return _named_code_key((sensing.__name__, controls.__name__, __name__), _CACHED_CODE)
+    return _named_code_key((sensing_samples.__module__, oracle_policy.__module__, __name__),
+                           _CACHED_CODE)
 
 
 def tasks(mode: str) -> list[tuple]:
