@@ -114,3 +114,48 @@ def test_the_rigid_grasp_measurements_are_written_and_read_back(tmp_path, monkey
     assert (tmp_path / cal.REFERENCE_MEASUREMENTS).exists()
     assert cal.reference_measurements() == made
     assert set(made) >= {t.name for t in cal.TARGETS}
+
+
+def test_information_compares_cells_on_the_same_starts():
+    # two cells that are the same setting read the same torques on the same starts, so every
+    # accuracy agrees; each row is a classifier over one set of torques against chance
+    same = cal.reference_setting()
+    t = cal.information({"a": same, "b": same}, pegs=("square",), trials=3)
+    assert list(t.columns) == ["cell", "peg", "target", "torques", "n", "chance", "accuracy"]
+    assert set(t["torques"]) == set(cal.TORQUE_SETS)
+    assert set(t["target"]) <= {"octant", "yaw_sign"} and "octant" in set(t["target"])
+    a = t[t["cell"] == "a"].drop(columns="cell").reset_index(drop=True)
+    b = t[t["cell"] == "b"].drop(columns="cell").reset_index(drop=True)
+    assert a.equals(b)
+    assert ((t["chance"] > 0) & (t["chance"] <= 1)).all()
+    with pytest.raises(ValueError, match="at least one cell"):
+        cal.information({})
+    with pytest.raises(ValueError, match="unknown pegs \\['peg'\\]"):
+        cal.information({"a": same}, pegs=("peg",))
+
+
+def test_state_information_reads_only_the_torques_asked_for():
+    from replica.experiments.ch5_diagnostics import state_information
+    with pytest.raises(ValueError, match="columns must be a non-empty subset"):
+        state_information(_FAKE_SAMPLES(), columns=("Fz",))
+    with pytest.raises(ValueError, match="columns must be a non-empty subset"):
+        state_information(_FAKE_SAMPLES(), columns=())
+    # Mz alone carries the yaw sign here; the two torques across the peg are noise
+    df = _FAKE_SAMPLES()
+    df["Mz"] = (df["yaw_error"] > 0).astype(float)
+    acc = {cols: state_information(df, columns=cols).set_index(["target", "source"]).loc[
+        ("yaw_sign", "raw torques"), "accuracy"] for cols in (("Mz",), ("Mx", "My"))}
+    assert acc[("Mz",)] > 0.95
+    assert acc[("Mx", "My")] < 0.8
+
+
+def _FAKE_SAMPLES():
+    import numpy as np
+    import pandas as pd
+    rng = np.random.default_rng(0)
+    n = 200
+    return pd.DataFrame({"Mx": rng.normal(size=n), "My": rng.normal(size=n),
+                         "Mz": rng.normal(size=n), "Fz": -np.ones(n), "dx": rng.normal(size=n),
+                         "dy": rng.normal(size=n), "yaw_error": rng.normal(size=n) * 5,
+                         "trial": np.arange(n) // 4, "loc_x": np.zeros(n), "loc_y": np.zeros(n),
+                         "loc_yaw": np.zeros(n)})

@@ -35,7 +35,8 @@ from replica._project import project_root
 __all__ = ["Target", "TARGETS", "Parameter", "PARAMETERS", "STUDY_PHYSICS", "Setting",
            "reference_setting", "measure", "misfit", "study", "trials_table", "JOURNAL",
            "SCALES", "CalibrationScale", "fit_table", "history", "importances", "journal_path",
-           "REFERENCE_MEASUREMENTS", "reference_measurements", "check_point"]
+           "REFERENCE_MEASUREMENTS", "reference_measurements", "check_point", "information",
+           "point_setting"]
 
 PEGS = ("cylinder", "square", "triangle")
 
@@ -308,18 +309,64 @@ def check_point(number: int, journal: Path | None = None, workers=None,
     trials per peg, as the targets ask), written beside the journal as
     ``check-<number>.json`` with its parameters; returns the measurements."""
     import json
-    table = trials_table(journal)
-    row = table[table["number"] == number]
-    if row.empty:
-        raise ValueError(f"the study has no point {number}; it holds "
-                         f"{sorted(table['number'])}")
-    values = {p.name: float(row[f"params_{p.name}"].iloc[0]) for p in PARAMETERS}
-    out = measure(Setting.of(values), mode, "all", workers)
+    setting = point_setting(number, journal)
+    values = dict(setting.values)
+    out = measure(setting, mode, "all", workers)
     path = _journal(journal).parent
     (path / f"check-{number}.json").write_text(json.dumps(
         {"point": number, "mode": mode, "trials": SCALES[mode].trials, "params": values,
          "measurements": out, "misfit": misfit(out)}, indent=1) + "\n")
     return out
+
+
+def point_setting(number: int, journal: Path | None = None) -> Setting:
+    """The :class:`Setting` of point ``number`` of the study."""
+    table = trials_table(journal)
+    row = table[table["number"] == number]
+    if row.empty:
+        raise ValueError(f"the study has no point {number}; it holds "
+                         f"{sorted(table['number'])}")
+    return Setting.of({p.name: float(row[f"params_{p.name}"].iloc[0]) for p in PARAMETERS})
+
+
+#: the torques the information table's classifier reads: all three, the two across the peg
+#: (the centre of pressure and the lever of a side force) and the one about its axis
+TORQUE_SETS = {"Mx, My, Mz": ("Mx", "My", "Mz"), "Mx, My": ("Mx", "My"), "Mz": ("Mz",)}
+#: the random trials' timeout of the information table (s): chapter 5's long enough to
+#: gather readings at every offset
+INFORMATION_TIMEOUT = 30.0
+
+
+def information(settings: dict, pegs=("square", "triangle"), trials: int = 100,
+                seed: int = 0) -> pd.DataFrame:
+    """What the readings at rest tell of the direction to the hole (``octant``) and of the yaw
+    error's sign (``yaw_sign``, where ``|error| > 1`` degree), per cell and peg: on ``trials``
+    random trials of each cell (the same starts and actions in every cell), the accuracy of a
+    gradient-boosting classifier (trial-grouped 5-fold cross-validation,
+    :func:`replica.experiments.ch5_diagnostics.state_information`) over each set of
+    :data:`TORQUE_SETS`, against chance (the commonest class). ``settings`` maps a cell's name
+    to its :class:`Setting`. Columns ``cell``, ``peg``, ``target``, ``torques``, ``n``,
+    ``chance``, ``accuracy``."""
+    from replica.experiments.ch5_diagnostics import sensing_samples, state_information
+    if not settings:
+        raise ValueError("settings must name at least one cell")
+    bad = [p for p in pegs if p not in PEGS]
+    if bad:
+        raise ValueError(f"unknown pegs {bad}; expected some of {list(PEGS)}")
+    rows = []
+    for name, setting in settings.items():
+        for peg in pegs:
+            samples = sensing_samples(setting.env(peg, INFORMATION_TIMEOUT), trials,
+                                      seed=[seed, 17, PEGS.index(peg)])
+            for label, cols in TORQUE_SETS.items():
+                t = state_information(samples, columns=cols, random_state=seed)
+                for r in t[t["source"] == "raw torques"].itertuples():
+                    if peg == "cylinder" and r.target == "yaw_sign":
+                        continue
+                    rows.append({"cell": name, "peg": peg, "target": r.target,
+                                 "torques": label, "n": int(r.n), "chance": float(r.chance),
+                                 "accuracy": float(r.accuracy)})
+    return pd.DataFrame(rows)
 
 
 def journal_path() -> Path:
@@ -443,7 +490,18 @@ def main(argv=None):
                     help="measure the rigid-grasp cell instead (written beside the journal)")
     ap.add_argument("--check", type=int, default=None, metavar="N",
                     help="measure point N of the study again on 300 starts per peg")
+    ap.add_argument("--information", type=int, default=None, metavar="N",
+                    help="the information table of point N against the rigid grasp, written "
+                         "beside the journal")
     args = ap.parse_args(argv)
+    if args.information is not None:
+        t = information({"rigid grasp": reference_setting(),
+                         f"point {args.information}": point_setting(args.information,
+                                                                    args.journal)})
+        out = _journal(args.journal).parent / f"information-{args.information}.csv"
+        t.to_csv(out, index=False, float_format="%.4f")
+        print(t.to_string())
+        return t
     if args.check is not None:
         out = check_point(args.check, args.journal, args.workers)
         print(pd.Series(out).to_string())

@@ -114,7 +114,7 @@ def _classifier_accuracy(X, y, groups, random_state=0) -> float:
 
 def state_information(samples: pd.DataFrame, perception=None, *, min_yaw_deg: float = 1.0,
                       action_frame_yaw_deg: float = 0.0, in_contact: bool = True,
-                      random_state=0) -> pd.DataFrame:
+                      random_state=0, columns=("Mx", "My", "Mz")) -> pd.DataFrame:
     """What the perception tells about the correct action, from :func:`sensing_samples`.
 
     Targets: ``octant`` (the direction towards the hole, :func:`offset_octant`) and
@@ -124,7 +124,8 @@ def state_information(samples: pd.DataFrame, perception=None, *, min_yaw_deg: fl
     information the conditional entropy ``H_given`` and the information ``I = H - H_given``
     (plug-in estimates, biased upward for sources with many values: compare sources on the
     same data) or, for ``raw torques``, the accuracy of a gradient-boosting classifier over
-    (Mx, My, Mz), 5-fold cross-validated with folds grouped by trial.
+    ``columns`` (default Mx, My, Mz), 5-fold cross-validated with folds grouped by trial: a
+    subset of the torques (for example ``("Mz",)``) tells which of them carries a target.
 
     Sources: ``SOM unit`` and ``unit x region`` when ``perception`` (a
     :class:`~replica.agent.Perception`) is given. ``in_contact`` keeps only perceptions
@@ -135,12 +136,17 @@ def state_information(samples: pd.DataFrame, perception=None, *, min_yaw_deg: fl
     missing = need - set(samples.columns)
     if missing:
         raise ValueError(f"samples lack columns {sorted(missing)}; use sensing_samples")
+    columns = tuple(columns)
+    if not columns or not set(columns) <= {"Mx", "My", "Mz"}:
+        raise ValueError(f"columns must be a non-empty subset of ('Mx', 'My', 'Mz'), got "
+                         f"{columns!r}")
     df = samples
     if in_contact:
         df = df[df["Fz"] < CONTACT_FZ]
     if len(df) < 10:
         raise ValueError(f"only {len(df)} perceptions in contact: too few to measure")
     X = df[["Mx", "My", "Mz"]].to_numpy()
+    Xc = df[list(columns)].to_numpy()
     oct_ = offset_octant(df["dx"], df["dy"], action_frame_yaw_deg)
     yaw_ok = np.abs(df["yaw_error"].to_numpy()) > min_yaw_deg
     sign = np.sign(df["yaw_error"].to_numpy())
@@ -164,7 +170,7 @@ def state_information(samples: pd.DataFrame, perception=None, *, min_yaw_deg: fl
                 hg = conditional_entropy_bits(yy, g)
                 rows.append({**base, "source": src, "H_given": hg, "I": h - hg,
                              "accuracy": np.nan})
-        acc = _classifier_accuracy(X[m], yy, df["trial"].to_numpy()[m], random_state)
+        acc = _classifier_accuracy(Xc[m], yy, df["trial"].to_numpy()[m], random_state)
         rows.append({**base, "source": "raw torques", "H_given": np.nan, "I": np.nan,
                      "accuracy": acc})
     return pd.DataFrame(rows)
