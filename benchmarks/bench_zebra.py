@@ -7,10 +7,13 @@ For each peg and cell, random sense-act-pause cycles from the same random starts
 
 - ``reference``: :data:`reference.REFERENCE`'s code (the cell of the last full chapter 5 run),
   checked out beside the project;
-- ``default``: this tree's cell as the chapter runs it;
-- ``dt 1/280``: two physics steps per control cycle (the contact time constant at two steps);
-- ``native ccd``: MuJoCo's native convex collider;
-- ``dt 1/280 + native ccd``.
+- ``rigid grasp``: the reference's cell in this tree's code;
+- ``dt 1/280``: the same with two physics steps per control cycle (the contact time constant
+  at two steps);
+- ``native ccd``: the same with MuJoCo's native convex collider;
+- ``dt 1/280 + native ccd``;
+- ``identified``: this tree's cell as the chapter runs it (the model's defaults: the grasp's
+  tilt and twist joints, softer contacts).
 
 The last two columns are the whole loop against bare physics and the share of the loop spent
 outside ``mj_step`` (from MuJoCo's own timer). The variants are measured, not used: see
@@ -31,11 +34,14 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 from reference import REFERENCE, probe, reference_src  # noqa: E402
 
+#: this tree's cells: the rigid grasp (the reference's cell, in this tree's code) and its
+#: faster physics, then the identified cell (the model's defaults)
 VARIANTS = {
-    "default": {},
-    "dt 1/280": {"timestep": 1 / 280},
-    "native ccd": {"native_ccd": True},
-    "dt 1/280 + native ccd": {"timestep": 1 / 280, "native_ccd": True},
+    "rigid grasp": {"cell": "rigid grasp"},
+    "dt 1/280": {"cell": "rigid grasp", "timestep": 1 / 280},
+    "native ccd": {"cell": "rigid grasp", "native_ccd": True},
+    "dt 1/280 + native ccd": {"cell": "rigid grasp", "timestep": 1 / 280, "native_ccd": True},
+    "identified": {},
 }
 
 

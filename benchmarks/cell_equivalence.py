@@ -133,11 +133,14 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--scene", default="{}",
                     help='Scene fields to change in the new cell, as JSON (a variant, e.g. '
-                         '\'{"timestep": 0.0035714285714285713}\')')
+                         '\'{"timestep": 0.0035714285714285713}\'); the new cell is the '
+                         'rigid grasp, the reference\'s cell, unless "cell" names another '
+                         '(replica.tasks.zebra.CELL_VARIANTS)')
     args = ap.parse_args(argv)
     variant = json.loads(args.scene)
     if not isinstance(variant, dict):
         raise SystemExit(f"--scene must be a JSON object of Scene fields, got {args.scene!r}")
+    variant = {"cell": "rigid grasp", **variant}
     if args.trials < 300:
         print(f"note: {args.trials} random trials per peg; the check asks for at least 300")
     jobs = _jobs(args)

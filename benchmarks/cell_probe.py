@@ -41,9 +41,16 @@ from replica.agent import towards_hole
 
 
 def _env(peg: str, timeout: float) -> PegInHoleEnv:
-    # REPLICA_PROBE_SCENE: a JSON object of Scene fields to change (to compare variants)
+    # REPLICA_PROBE_SCENE: a JSON object of Scene fields to change (to compare variants); its
+    # "cell" names the cell they change (replica.tasks.zebra.CELL_VARIANTS; this tree only)
     changes = json.loads(os.environ.get("REPLICA_PROBE_SCENE", "{}"))
-    return PegInHoleEnv(Scene(peg=peg, **changes), timeout=timeout, seed=0)
+    cell = changes.pop("cell", None)
+    if cell is None:
+        return PegInHoleEnv(Scene(peg=peg, **changes), timeout=timeout, seed=0)
+    from replica.tasks.zebra import CELL_VARIANTS, ControlParams
+    scene, control = CELL_VARIANTS[cell]
+    return PegInHoleEnv(Scene(peg=peg, **{**scene, **changes}), ControlParams(**control),
+                        timeout=timeout, seed=0)
 
 
 def _trial(env, seed: int, rule=None) -> tuple[bool, float]:

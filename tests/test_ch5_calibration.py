@@ -159,3 +159,38 @@ def _FAKE_SAMPLES():
                          "dy": rng.normal(size=n), "yaw_error": rng.normal(size=n) * 5,
                          "trial": np.arange(n) // 4, "loc_x": np.zeros(n), "loc_y": np.zeros(n),
                          "loc_yaw": np.zeros(n)})
+
+
+def _table(rows):
+    import pandas as pd
+    out = []
+    for k, (state, meas) in enumerate(rows):
+        out.append({"number": k, "state": state, "value": cal.misfit(meas),
+                    **{f"user_attrs_{n}": v for n, v in meas.items()}})
+    return pd.DataFrame(out)
+
+
+def test_tradeoff_names_the_closest_point_per_target_and_what_it_costs_the_others():
+    good = {t.name: t.value for t in cal.TARGETS}
+    good["triangle minus square, random within 20 s"] = 0.05
+    good["cylinder random within 60 s"] = 0.85
+    # point 0 meets every target but the long cylinder rate; point 1 meets that one only
+    a = {**good, "cylinder random within 60 s": 0.60}
+    b = {n: (v + 0.5 if "correlation" not in n else 0.0) for n, v in good.items()}
+    b["cylinder random within 60 s"] = 0.9
+    t = cal.tradeoff(_table([("COMPLETE", a), ("COMPLETE", b), ("PRUNED", good)]))
+    row = t.set_index("target")
+    assert row.loc["cylinder random within 60 s", "closest point"] == 1
+    assert row.loc["cylinder random within 60 s", "miss (tolerances)"] == 0.0
+    assert row.loc["cylinder random within 60 s", "points meeting it"] == 1
+    assert row.loc["square random within 20 s", "closest point"] == 0
+    assert row.loc["square random within 20 s", "others met there"] == 5
+    # a miss is counted beyond the tolerance: 0.60 misses "above 0.80" by 2 tolerances
+    only_a = cal.tradeoff(_table([("COMPLETE", a)])).set_index("target")
+    assert only_a.loc["cylinder random within 60 s", "miss (tolerances)"] == pytest.approx(2.0)
+    # equal rates are not "above": the triangle is not easier than the square at 0.0
+    tie = cal.tradeoff(_table([("COMPLETE", {**a, "triangle minus square, random within "
+                                                   "20 s": 0.14 - 0.14})])).set_index("target")
+    assert tie.loc["triangle minus square, random within 20 s", "points meeting it"] == 0
+    with pytest.raises(ValueError, match="no complete point"):
+        cal.tradeoff(_table([("PRUNED", a)]))

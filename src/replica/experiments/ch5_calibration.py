@@ -33,9 +33,10 @@ import pandas as pd
 from replica._project import project_root
 
 __all__ = ["Target", "TARGETS", "Parameter", "PARAMETERS", "STUDY_PHYSICS", "Setting",
-           "reference_setting", "measure", "misfit", "study", "trials_table", "JOURNAL",
+           "reference_setting", "identified_setting", "measure", "misfit", "study", "trials_table", "JOURNAL",
            "SCALES", "CalibrationScale", "fit_table", "history", "importances", "journal_path",
            "REFERENCE_MEASUREMENTS", "reference_measurements", "check_point", "information",
+           "tradeoff",
            "point_setting"]
 
 PEGS = ("cylinder", "square", "triangle")
@@ -106,14 +107,22 @@ NATIVE_CCD_PEGS: tuple = ()
 
 @dataclass(frozen=True)
 class Setting:
-    """Values for some :data:`PARAMETERS` (the others keep the model's defaults) and the
-    physics fixed for the study."""
+    """Values for some :data:`PARAMETERS` over a named cell (``base``, one of
+    :data:`replica.tasks.zebra.CELL_VARIANTS`: the others keep that cell's values) and the
+    physics fixed for the study. The study's points set every parameter over the rigid grasp,
+    the cell the study started from, so a point names the same cell whatever the model's
+    defaults."""
 
     values: tuple
     physics: tuple = tuple(sorted(STUDY_PHYSICS.items()))
+    base: str = "rigid grasp"
 
     @classmethod
-    def of(cls, values: dict, physics: dict | None = STUDY_PHYSICS) -> Setting:
+    def of(cls, values: dict, physics: dict | None = STUDY_PHYSICS,
+           base: str = "rigid grasp") -> Setting:
+        from replica.tasks.zebra import CELL_VARIANTS
+        if base not in CELL_VARIANTS:
+            raise ValueError(f"unknown cell {base!r}; expected one of {sorted(CELL_VARIANTS)}")
         known = {p.name for p in PARAMETERS}
         bad = set(values) - known
         if bad:
@@ -126,16 +135,17 @@ class Setting:
                         or not math.isfinite(v) or not p.low <= v <= p.high):
                     raise ValueError(f"{p.name} must be a number in [{p.low}, {p.high}] "
                                      f"(UNKNOWNS.md row {p.unknown}), got {v!r}")
-        return cls(tuple(sorted(values.items())), tuple(sorted((physics or {}).items())))
+        return cls(tuple(sorted(values.items())), tuple(sorted((physics or {}).items())), base)
 
     def env(self, peg: str, timeout: float, seed: int = 0):
         """The chapter's environment for ``peg`` with this setting."""
-        from replica.tasks.zebra import ControlParams, PegInHoleEnv, Scene
+        from replica.tasks.zebra import CELL_VARIANTS, ControlParams, PegInHoleEnv, Scene
         values = dict(self.values)
-        scene = {p.name: values[p.name] for p in PARAMETERS
-                 if p.where == "scene" and p.name in values}
-        control = {p.name: values[p.name] for p in PARAMETERS
-                   if p.where == "control" and p.name in values}
+        scene, control = (dict(d) for d in CELL_VARIANTS[self.base])
+        scene.update({p.name: values[p.name] for p in PARAMETERS
+                      if p.where == "scene" and p.name in values})
+        control.update({p.name: values[p.name] for p in PARAMETERS
+                        if p.where == "control" and p.name in values})
         physics = dict(self.physics)
         if peg in NATIVE_CCD_PEGS:
             physics["native_ccd"] = True
@@ -144,9 +154,14 @@ class Setting:
 
 
 def reference_setting() -> Setting:
-    """The model's cell as chapter 5 ran it ("rigid grasp": no twist in the fingers), with
-    its own physics."""
+    """The model's cell as chapter 5 ran it before the identification ("rigid grasp": no
+    twist in the fingers), with its own physics."""
     return Setting.of({}, physics=None)
+
+
+def identified_setting() -> Setting:
+    """The identified cell: the model's defaults (``cell_variant("identified")``)."""
+    return Setting.of({}, physics=None, base="identified")
 
 
 @dataclass(frozen=True)
@@ -448,7 +463,7 @@ def fit_table(table: pd.DataFrame, reference: dict | None = None) -> pd.DataFram
     rows = []
     for t in TARGETS:
         v = float(best[f"user_attrs_{t.name}"])
-        ok = v > t.value if t.kind == "above" else abs(v - t.value) <= t.tolerance
+        ok = _met(t, v)
         row = {"target": t.name, "thesis": t.value, "tolerance": t.tolerance,
                "kind": t.kind, "best point": v, "met": bool(ok), "source": t.source}
         if reference is not None:
@@ -456,6 +471,54 @@ def fit_table(table: pd.DataFrame, reference: dict | None = None) -> pd.DataFram
         rows.append(row)
     out = pd.DataFrame(rows)
     out.attrs["point"] = int(best["number"])
+    return out
+
+
+def _met(t: Target, v: float) -> bool:
+    """Whether ``v`` meets target ``t`` (above its value, or within its tolerance; a
+    difference of two equal rates is not above 0)."""
+    if t.kind == "above":
+        return bool(v > t.value + 1e-9)
+    return bool(abs(v - t.value) <= t.tolerance + 1e-12)
+
+
+def _miss(t: Target, v: float) -> float:
+    """How far ``v`` misses target ``t``, in tolerances (0 where it is met)."""
+    if not math.isfinite(v):
+        return math.inf
+    if _met(t, v):
+        return 0.0
+    if t.kind == "above":
+        return (t.value - v) / t.tolerance
+    return (abs(v - t.value) - t.tolerance) / t.tolerance
+
+
+def tradeoff(table: pd.DataFrame) -> pd.DataFrame:
+    """The trade-off between the targets over the study's complete points: for each target,
+    the point that comes closest to it (its miss in tolerances beyond the tolerance: 0 when
+    met; among the points that meet it, the one with the lowest misfit over the others), that
+    point's measurement, and how many of the other targets it meets and its misfit over
+    them. A target whose closest point still misses it is out of the study's reach;
+    where the point that meets one target misses others, the targets pull apart."""
+    done = _complete(table)
+    rows = []
+    for t in TARGETS:
+        col = f"user_attrs_{t.name}"
+        others = [o for o in TARGETS if o.name != t.name]
+        miss = done[col].map(lambda v, t=t: _miss(t, float(v)))
+        rest = done.apply(lambda r, others=others: misfit(
+            {o.name: float(r[f"user_attrs_{o.name}"]) for o in others}), axis=1)
+        best = done.loc[pd.DataFrame({"m": miss, "r": rest}).sort_values(["m", "r"]).index[0]]
+        rows.append({"target": t.name, "thesis": t.value, "kind": t.kind,
+                     "closest point": int(best["number"]), "measured": float(best[col]),
+                     "miss (tolerances)": float(miss.min()),
+                     "points meeting it": int(done[col].map(lambda v, t=t: _met(t, v)).sum()),
+                     "others met there": sum(_met(o, float(best[f"user_attrs_{o.name}"]))
+                                             for o in others),
+                     "misfit of the others": misfit({o.name: float(best[f"user_attrs_{o.name}"])
+                                                     for o in others})})
+    out = pd.DataFrame(rows)
+    out.attrs["points"] = len(done)
     return out
 
 

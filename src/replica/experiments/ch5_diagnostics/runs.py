@@ -64,17 +64,24 @@ SCALES = {
 }
 
 
-#: the cell variants compared: the chapter's model; the same with the compliant grasp of the
-#: pads-and-backlash reading (1 N m/rad) and per-channel standardised torques into the map;
-#: and the earlier cell (1-degree rotation steps, a +-2.5 mm exploration square). None: the
-#: chapter's setting (the map's scaling: :data:`replica.experiments.ch5.SOM_SCALING`)
+#: the cell variants compared, each over a named cell (``cell``, of
+#: :data:`replica.tasks.zebra.CELL_VARIANTS`): the chapter's model (the identified cell); the
+#: rigid grasp the chapter ran before the identification; the rigid grasp with the compliant
+#: grasp of the pads-and-backlash reading (1 N m/rad) and per-channel standardised torques
+#: into the map; and the earlier cell (the rigid grasp with 1-degree rotation steps and a
+#: +-2.5 mm exploration square). None: the named cell's value (the map's scaling:
+#: :data:`replica.experiments.ch5.SOM_SCALING`)
 VARIANTS = {
-    "model": {"grasp_stiffness": None, "step_angle_deg": None, "explore_half_width": None,
-              "scaling": None},
-    "compliant grasp, standardised map": {"grasp_stiffness": 1.0, "step_angle_deg": None,
+    "model": {"cell": "identified", "grasp_stiffness": None, "step_angle_deg": None,
+              "explore_half_width": None, "scaling": None},
+    "rigid grasp": {"cell": "rigid grasp", "grasp_stiffness": None, "step_angle_deg": None,
+                    "explore_half_width": None, "scaling": None},
+    "compliant grasp, standardised map": {"cell": "rigid grasp", "grasp_stiffness": 1.0,
+                                          "step_angle_deg": None,
                                           "explore_half_width": None,
                                           "scaling": "standardised"},
-    "earlier cell: 1 degree, 2.5 mm": {"grasp_stiffness": 50.0, "step_angle_deg": 1.0,
+    "earlier cell: 1 degree, 2.5 mm": {"cell": "rigid grasp", "grasp_stiffness": 50.0,
+                                       "step_angle_deg": 1.0,
                                        "explore_half_width": 0.0025, "scaling": "raw"},
 }
 
@@ -87,12 +94,14 @@ def scale(mode: str) -> Scale:
 
 def _variant_env(peg: str, variant: str, timeout: float):
     from replica.experiments.ch5 import _env
-    from replica.tasks.zebra import ControlParams
+    from replica.tasks.zebra import CELL_VARIANTS, ControlParams
     if variant not in VARIANTS:
         raise ValueError(f"unknown variant {variant!r}; expected one of {sorted(VARIANTS)}")
     v = VARIANTS[variant]
-    scene = {} if v["grasp_stiffness"] is None else {"grasp_stiffness": v["grasp_stiffness"]}
-    ctl = {k: v[k] for k in ("step_angle_deg", "explore_half_width") if v[k] is not None}
+    scene, ctl = (dict(d) for d in CELL_VARIANTS[v["cell"]])
+    if v["grasp_stiffness"] is not None:
+        scene["grasp_stiffness"] = v["grasp_stiffness"]
+    ctl.update({k: v[k] for k in ("step_angle_deg", "explore_half_width") if v[k] is not None})
     return _env(peg, timeout, control=ControlParams(**ctl), **scene)
 
 
