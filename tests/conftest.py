@@ -1,6 +1,7 @@
 """Shared fixtures: where the project's shared inputs (../shared beside the project) lie; the
 longest test files first."""
 
+import os
 from pathlib import Path
 
 import pytest
@@ -15,8 +16,14 @@ SHARED = PROJECT.parent / "shared"
 
 @pytest.fixture(scope="session")
 def shared_dir() -> Path:
+    """``../shared`` beside the project. Missing, its tests (the notebook runs among them) are
+    skipped, except in CI (``CI=true``), where they fail: a green run there has run them."""
     if not SHARED.is_dir():
-        pytest.skip(f"the shared inputs are not at {SHARED}")
+        message = (f"the shared inputs (the thesis text and the benchmark data) are not at "
+                   f"{SHARED}; put them beside the project")
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail(message + " (CI=true: their tests may not be skipped)")
+        pytest.skip(message)
     return SHARED
 
 
