@@ -471,7 +471,6 @@ cond_tab = (cond_runs.groupby(["mapping", "condition"], sort=False)
 replica.book.figures.save(cond_tab, "ch3.5-conditions")
 sizes = ch35.automaton_sizes(maps, fsas, mode, seed)
 replica.book.figures.save(sizes, "ch3.5-automata")
-display(cond_tab.round(1))
 
 # %% [markdown]
 # ## What the replica finds

@@ -143,7 +143,6 @@ fig, ax = plt.subplots(figsize=(7, 4.2))
 plotting.umatrix_labels(ax, fr["first"]["som"], title="U-matrix, mu 0.2, clearance 1% "
                         "(first and second labels; dots: unlabelled)")
 replica.book.figures.save(fig, "fig4.13")
-fr["mean"]["tab4.1"].round(1)
 
 # %%
 rt = fr["rates"]
@@ -729,7 +728,6 @@ claims.record("c4.4-order-unknown-state", bool(unk.all()), why=WHY44,
 # %%
 replica.book.figures.save(pal["detection"].round(3), "ch4.4-detection")
 replica.book.figures.save(pal["unknown"].round(2), "ch4.4-unknown")
-pal["detection"].round(2)
 
 # %%
 pal["unknown"].round(1)

@@ -565,7 +565,6 @@ spread[["within_pose", "pose_mean"]] *= 1e3
 spread = spread.rename(columns={"within_pose": "spread at one pose (N mm)",
                                 "pose_mean": "pose mean |(Mx, My)| (N mm)"})
 replica.book.figures.save(spread, "ch5.3-reading-spread")
-spread.round(2)
 
 # %% [markdown]
 # Controls (not thesis experiments): a policy that knows the true offset and yaw error shows
@@ -654,7 +653,6 @@ values_by_region = pd.DataFrame(
                                                    runs[name].perception.regions)}
      for name in ("cylinder", "square", "triangle")])
 replica.book.figures.save(values_by_region, "ch5.3-value-by-region")
-values_by_region.round(2)
 
 # %% [markdown]
 # Then where the learnt controllers' steps go: the learnt controller (learning off, at its
@@ -679,7 +677,6 @@ for _, v in values_by_region.iterrows():
                    f"{v['V, central']:.2f} / {v['V, outer']:.2f}",
                    note=f"{v['visits per state, central']:.0f} / "
                         f"{v['visits per state, outer']:.0f} visits per visited state")
-drift.round(1)
 
 # %% tags=["remove-input"]
 from IPython.display import Markdown

@@ -90,7 +90,6 @@ print(f"{len(tasks)} tasks")
 # %%
 autom = ch6.automaton_table(mode)
 replica.book.figures.save(autom, "ch6.1-automata")
-autom.round(3)
 
 # %% [markdown]
 # Before any learning: what each state tells about the correct action, on the recorded random
@@ -124,7 +123,6 @@ for r in summary.itertuples(index=False):
     claims.control(f"beyond the thesis, {r.peg}, {r.condition}: last block within the timeout "
                    "(%)", round(float(r[6]), 1),
                    note=f"mean of {r.seeds} seeds, trials {r.trials - sc.block + 1}-{r.trials}")
-summary.round(1)
 
 # %% [markdown]
 # Wall time on the machine that ran each run, with the simulated seconds it covers: a log of
