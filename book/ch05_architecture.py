@@ -338,8 +338,7 @@ display(claims.assume(
 
 tasks = ch5.run_all(mode, seed, workers=2, progress=False)
 # the wall times are the run's log (beside the cache), not a result: they differ run to run
-print(f"{len(tasks)} tasks, {tasks.finished_s.max() / 60:.1f} min of wall time "
-      f"(log: {ch5.cache_dir(mode).name}/run_all_s{seed}.csv)")
+print(f"{len(tasks)} tasks, {tasks.finished_s.max() / 60:.1f} min of wall time")
 # the longest chain of dependent tasks: what bounds the run however many workers it has
 path = ch5.critical_path(mode, seed)
 print(f"critical path: {' -> '.join(path.task)}, {path.total_s.iloc[-1]:,.0f} simulated s")

@@ -139,32 +139,4 @@ walls.round(1)
 # ## The answers
 
 # %%
-def _last(peg, cond):
-    row = summary[(summary.peg == peg) & (summary.condition == cond)]
-    return (float(row["last block %"].iloc[0]), float(row["last sd"].fillna(0).iloc[0])) \
-        if len(row) else (float("nan"), float("nan"))
-
-
-lines = []
-for peg in sc.pegs:
-    (w, ws), (a, as_) = _last(peg, "winner"), _last(peg, "automaton")
-    (g, gs), (k, ks) = _last(peg, "grid"), _last(peg, "kmeans")
-    verdict = "helps" if a - w > max(ws, as_, 1e-9) else (
-        "hurts" if w - a > max(ws, as_, 1e-9) else "makes no difference beyond the seed spread")
-    told = info[(info.peg == peg) & (info.target == "octant")].groupby("source")["share"].mean()
-    before = (f"; before learning it told {told['automaton']:.2f} of the octant's entropy "
-              f"against {told['winner']:.2f} for the winner"
-              if {"automaton", "winner"} <= set(told.index) else "")
-    lines.append(f"- **History, {peg}:** the automaton state {verdict}: {a:.1f} ± {as_:.1f}% "
-                 f"against {w:.1f} ± {ws:.1f}% for the SOM winner in the last block{before}.")
-    if "dqn" in set(summary.condition):
-        (d, ds), (p, ps) = _last(peg, "dqn"), _last(peg, "ppo")
-        lines.append(f"- **Deep RL, {peg}:** DQN {d:.1f} ± {ds:.1f}% and PPO {p:.1f} ± {ps:.1f}% "
-                     f"against {w:.1f} ± {ws:.1f}% for the SOM + Q table in the last block.")
-    lines.append(f"- **What the SOM buys, {peg}:** {w:.1f} ± {ws:.1f}% with the SOM, "
-                 f"{g:.1f} ± {gs:.1f}% with a uniform grid and {k:.1f} ± {ks:.1f}% with "
-                 "k-means of as many cells.")
-if mode != "full":
-    lines.append(f"\n({mode} mode: {sc.sq_trials} trials, {sc.n_seeds} seed(s): too few for "
-                 "any of these numbers to mean anything; the full mode's are the results.)")
-Markdown("\n".join(lines))
+Markdown(ch6.answers_markdown(summary, info, mode))

@@ -291,3 +291,25 @@ def test_the_deep_learners_say_what_is_missing(monkeypatch):
         ch6_deep.deep_run("dqn", ch5._env("square", 2.0), 1, [0], 0)
     with pytest.raises(ValueError, match="'dqn' or 'ppo'"):
         ch6_deep.deep_run("a2c", None, 1, [0], 0)
+
+
+def test_answers_name_the_verdict_beyond_the_seed_spread():
+    import pandas as pd
+
+    from replica.experiments import ch6
+    peg = ch6.scale("smoke").pegs[0]
+    rows = [("winner", 20.0, 2.0), ("automaton", 30.0, 3.0), ("grid", 10.0, 1.0),
+            ("kmeans", 12.0, 1.0)]
+    summary = pd.DataFrame([{"peg": peg, "condition": c, "last block %": v, "last sd": sd}
+                            for c, v, sd in rows])
+    info = pd.DataFrame([{"peg": peg, "target": "octant", "source": s, "share": v}
+                         for s, v in (("automaton", 0.4), ("winner", 0.25))])
+    text = ch6.answers_markdown(summary, info, "smoke")
+    assert f"**History, {peg}:** the automaton state helps: 30.0 ± 3.0%" in text
+    assert "told 0.40 of the octant's entropy against 0.25" in text
+    assert "10.0 ± 1.0% with a uniform grid and 12.0 ± 1.0% with k-means" in text
+    assert "smoke mode" in text and "Deep RL" not in text
+    # within the spread: no difference
+    summary.loc[summary.condition == "automaton", "last block %"] = 21.0
+    assert "makes no difference beyond the seed spread" in ch6.answers_markdown(summary, info,
+                                                                               "smoke")

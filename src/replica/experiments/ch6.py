@@ -66,6 +66,7 @@ __all__ = ["Scale", "SCALES", "scale", "CONDITIONS", "TABULAR", "DEEP", "GRID_SH
            "GridFeatures", "KMeansFeatures", "AutomatonFeatures", "HistoryPerception",
            "DeepRLObservation", "record_sequences", "extract_automaton", "ExtractedAutomaton",
            "features_for", "learning_log", "tasks", "run_all", "learning_table",
+           "answers_markdown",
            "summary_table", "automaton_table", "information_table", "recorded_samples",
            "wall_times", "projection", "deep_rl_available"]
 
@@ -570,3 +571,46 @@ def automaton_table(mode: str) -> pd.DataFrame:
                          "MSE valid": e.mse_valid, "MSE frequency baseline": e.baseline_mse,
                          "validation read through": e.acceptance})
     return pd.DataFrame(rows)
+
+
+def answers_markdown(summary: pd.DataFrame, info: pd.DataFrame, mode: str) -> str:
+    """The chapter's answers as Markdown bullets, from :func:`summary_table` and
+    :func:`information_table`: per peg, whether the automaton's history helps the SOM winner
+    (beyond the seeds' spread in the last block), what the deep learners reach against the SOM
+    and Q table, and what the SOM buys against a uniform grid and k-means."""
+    sc = scale(mode)
+
+    def last(peg, cond):
+        row = summary[(summary.peg == peg) & (summary.condition == cond)]
+        if not len(row):
+            return float("nan"), float("nan")
+        return float(row["last block %"].iloc[0]), float(row["last sd"].fillna(0).iloc[0])
+
+    lines = []
+    for peg in sc.pegs:
+        (w, ws), (a, as_) = last(peg, "winner"), last(peg, "automaton")
+        (g, gs), (k, ks) = last(peg, "grid"), last(peg, "kmeans")
+        spread = max(ws, as_, 1e-9)
+        verdict = ("helps" if a - w > spread else "hurts" if w - a > spread
+                   else "makes no difference beyond the seed spread")
+        told = info[(info.peg == peg) & (info.target == "octant")].groupby("source")[
+            "share"].mean()
+        before = (f"; before learning it told {told['automaton']:.2f} of the octant's entropy "
+                  f"against {told['winner']:.2f} for the winner"
+                  if {"automaton", "winner"} <= set(told.index) else "")
+        lines.append(f"- **History, {peg}:** the automaton state {verdict}: {a:.1f} ± "
+                     f"{as_:.1f}% against {w:.1f} ± {ws:.1f}% for the SOM winner in the last "
+                     f"block{before}.")
+        if "dqn" in set(summary.condition):
+            (d, ds), (pp, ps) = last(peg, "dqn"), last(peg, "ppo")
+            lines.append(f"- **Deep RL, {peg}:** DQN {d:.1f} ± {ds:.1f}% and PPO {pp:.1f} ± "
+                         f"{ps:.1f}% against {w:.1f} ± {ws:.1f}% for the SOM + Q table in the "
+                         "last block.")
+        lines.append(f"- **What the SOM buys, {peg}:** {w:.1f} ± {ws:.1f}% with the SOM, "
+                     f"{g:.1f} ± {gs:.1f}% with a uniform grid and {k:.1f} ± {ks:.1f}% with "
+                     "k-means of as many cells.")
+    if mode != "full":
+        lines.append(f"\n({mode} mode: {sc.sq_trials} trials, {sc.n_seeds} seed(s): too few "
+                     "for any of these numbers to mean anything; the full mode's are the "
+                     "results.)")
+    return "\n".join(lines)

@@ -186,9 +186,10 @@ def run_all(mode: str, seed: int = 0, workers: int = 2, progress: bool = True,
       ``$REPLICA_CACHE_DIR``): every task writes under the cache of the process that started
       the run.
 
-    With a cluster, its dashboard address is printed. ``only`` (task keys of :func:`tasks` or
-    their names as in the table, e.g. ``["som/cylinder"]``) computes those tasks and what they
-    depend on instead of every task.
+    With a cluster, its dashboard address is logged (logger ``replica.experiments``, level
+    INFO). ``only`` (task keys of :func:`tasks` or their names as in the table, e.g.
+    ``["som/cylinder"]``) computes those tasks and what they depend on instead of every
+    task.
 
     Returns a table of the tasks run (``task``, ``wall_s``, ``finished_s`` from the start),
     also written as ``run_all_s<seed>.csv`` beside the cache (the run's log, not a result).
@@ -294,8 +295,9 @@ def _run_on_cluster(graph, names, args, finish, address, workers, desc="ch5") ->
                 client = stack.enter_context(Client(address))
             except OSError as exc:
                 raise OSError(f"no Dask scheduler answers at {address}: {exc}") from exc
-        from tqdm.auto import tqdm
-        tqdm.write(f"{desc}: Dask dashboard at {client.dashboard_link}")
+        import logging
+        logging.getLogger("replica.experiments").info("%s: Dask dashboard at %s", desc,
+                                                      client.dashboard_link)
         _check_workers(client, args[2][1])
         futures: dict = {}
         for k, (deps, priority) in graph.items():
