@@ -61,8 +61,9 @@ def book(session):
     Arguments after ``--``: the mode (default full) and ``--check``. Full builds from the
     committed full run's notebooks (``figures/notebooks/``) and executes nothing; smoke and
     quick execute that mode first (``--no-run``: use the last run's notebooks). ``--check``
-    opens every page in headless Chromium (installing Debian's chromium and chromium-driver
-    when missing) and checks what a reader sees; screenshots go to build/site-screenshots/.
+    opens every page in headless Chromium and checks what a reader sees (screenshots go to
+    build/site-screenshots/); it needs Debian's chromium and chromium-driver, and installs
+    nothing itself: it stops with the command that installs them.
     """
     args = list(session.posargs)
     check = "--check" in args
@@ -85,8 +86,9 @@ def book(session):
         session.install(*[p for p in pins if p not in mathjax])
         session.install("--no-deps", *mathjax)
     if check and not (shutil.which("chromium") and shutil.which("chromedriver")):
-        session.run("apt-get", "install", "-y", "-q", "chromium", "chromium-driver",
-                    external=True)
+        session.error("--check needs the system packages chromium and chromium-driver; "
+                      "install them first (Debian/Ubuntu: sudo apt-get install chromium "
+                      "chromium-driver)")
     session.run("python", "-m", "replica.book.site", mode, *(["--check"] if check else []),
                 env={"REPLICA_PROJECT_ROOT": os.getcwd()})
 
