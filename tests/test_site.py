@@ -63,12 +63,18 @@ def test_kept_notebooks_leave_figures_out_and_the_site_puts_them_back(tmp_path):
     executed = tmp_path / "run.ipynb"
     table = {"output_type": "display_data", "data": {"text/html": "<table></table>"},
              "metadata": {}}
-    executed.write_text(json.dumps(_nb([_code([FIG_OUT, table, STDERR, WIDGET])])))
+    executed.write_text(json.dumps(_nb([_code([FIG_OUT, table, STDERR, WIDGET])], papermill={
+        "exception": False, "input_path": "/build/staging/ch01.ipynb",
+        "output_path": "/build/book/ch01.ipynb", "parameters": {"mode": "full"}})))
     kept = keep_notebook(executed, tmp_path / "figures" / "notebooks" / "ch01.ipynb")
+    # no path of the build machine is kept; the run's parameters are
+    assert json.loads(kept.read_text())["metadata"]["papermill"] == {
+        "exception": False, "parameters": {"mode": "full"}}
     out = json.loads(kept.read_text())["cells"][0]["outputs"]
-    assert "image/png" not in out[0]["data"]
-    assert out[0]["data"]["text/plain"] == "<figure ch1/fig1.1.png>"
+    # the figure is a link to its PNG by relative path; stderr and widgets are gone
+    assert out[0]["data"] == {"text/markdown": "![fig1.1](../ch1/fig1.1.png)"}
     assert out[1] == table                                  # other outputs untouched
+    assert len(out) == 2
     nb = json.loads(kept.read_text())
     with pytest.raises(FileNotFoundError, match="ch1/fig1.1.png"):
         site.clean_notebook(nb, "ch01.ipynb", tmp_path / "figures")
@@ -76,10 +82,10 @@ def test_kept_notebooks_leave_figures_out_and_the_site_puts_them_back(tmp_path):
     (tmp_path / "figures" / "ch1" / "fig1.1.png").write_bytes(PNG)
     clean = site.clean_notebook(nb, "ch01.ipynb", tmp_path / "figures")
     outs = clean["cells"][0]["outputs"]
-    assert len(outs) == 2                                   # stderr and widget dropped
+    assert len(outs) == 2
     assert base64.b64decode(outs[0]["data"]["image/png"]) == PNG
-    assert "text/plain" not in outs[0]["data"]
-    assert nb["cells"][0]["outputs"][0]["data"]["text/plain"].startswith("<figure")  # a copy
+    assert "text/plain" not in outs[0]["data"] and "text/markdown" not in outs[0]["data"]
+    assert "image/png" not in nb["cells"][0]["outputs"][0]["data"]          # a copy
 
 
 # ---------------------------------------------------------------------------- display

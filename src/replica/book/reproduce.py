@@ -108,17 +108,36 @@ def run_notebook(source: Path, mode: str, seed: int = 0, root: Path | None = Non
 
 def keep_notebook(executed: Path, target: Path) -> Path:
     """Keep an executed notebook beside the figures it produced (``<figures root>/notebooks``;
-    committed with ``figures/`` for full runs), the site's source. The PNG of every figure
-    that :func:`replica.book.figures.save` showed is left out (the output keeps the file's name,
-    under ``figures/``); :func:`replica.book.site.build_site` puts it back."""
+    committed with ``figures/`` for full runs), the site's source, fit to be read where it is
+    opened (GitHub, JupyterLab, nbconvert):
+
+    - every figure that :func:`replica.book.figures.save` showed becomes a Markdown image link
+      to its committed PNG by relative path (``../ch5/fig5.5.png``), so the PNG is not stored
+      twice; :func:`replica.book.site.build_site` embeds it again;
+    - stderr (warnings, progress bars) and widget outputs (live progress bars) are dropped;
+    - papermill's record of the run's input and output paths (the build machine's) is
+      dropped."""
     from replica.book.figures import ARTIFACT_KEY, write_atomic
+    target = Path(target)
     nb = json.loads(Path(executed).read_text())
     for cell in nb.get("cells", []):
+        kept = []
         for out in cell.get("outputs", []):
+            if out.get("output_type") == "stream" and out.get("name") == "stderr":
+                continue
+            data = out.get("data", {})
+            if "application/vnd.jupyter.widget-view+json" in data:
+                continue
             name = out.get("metadata", {}).get(ARTIFACT_KEY)
-            if name and "image/png" in out.get("data", {}):
-                del out["data"]["image/png"]
-                out["data"]["text/plain"] = f"<figure {name}>"
+            if name and "image/png" in data:
+                link = Path(os.path.relpath(target.parent.parent / name, target.parent))
+                out["data"] = {"text/markdown": f"![{Path(name).stem}]({link.as_posix()})"}
+            kept.append(out)
+        if "outputs" in cell:
+            cell["outputs"] = kept
+    papermill = nb.get("metadata", {}).get("papermill", {})
+    for key in ("input_path", "output_path", "cwd"):
+        papermill.pop(key, None)
     target.parent.mkdir(parents=True, exist_ok=True)
     write_atomic(target, json.dumps(nb, indent=1, ensure_ascii=False) + "\n")
     return target

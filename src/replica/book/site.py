@@ -97,6 +97,7 @@ def clean_notebook(nb: dict, name: str = "notebook", figures: Path | None = None
                                             f"{figures}")
                 data["image/png"] = base64.b64encode(png.read_bytes()).decode("ascii")
                 data.pop("text/plain", None)
+                data.pop("text/markdown", None)     # the kept notebook's link to the PNG
             if _WIDGET_MIME in data:
                 data = {k: v for k, v in data.items()
                         if k not in (_WIDGET_MIME, "text/plain")}
