@@ -240,3 +240,27 @@ def test_the_critical_path_is_the_longest_chain_of_dependent_tasks(mode):
     np.testing.assert_allclose(path["total_s"], np.cumsum(path["cost_s"]))
     if mode == "full":        # the square's map, its 8,000 learning trials, one evaluation
         assert list(path["task"][:3]) == ["som_data/square", "som/square", "learn/square"]
+
+
+def test_the_cache_key_holds_while_code_moves_between_files(tmp_path):
+    # two modules; then the same definitions moved across them, with other imports, another
+    # order and __all__; then one renamed, and one changed
+    def key(files: dict) -> str:
+        folder = tmp_path / str(len(list(tmp_path.iterdir())))
+        folder.mkdir()
+        for name, text in files.items():
+            (folder / name).write_text(text)
+        return ch5._definitions_key(sorted(folder.iterdir()))
+
+    f = "def f(x):\n    return 2 * x\n"
+    g = "def g(x):\n    return f(x) + 1\n"
+    k = "K = 3\n"
+    before = key({"a.py": '"""A."""\nimport math\n' + f + k, "b.py": "from a import f\n" + g})
+    moved = key({"a.py": '__all__ = ["K"]\n' + k, "b.py": "import math\n" + g + "\n" + f})
+    split = key({"a.py": k, "b.py": g, "c.py": "from b import g\n" + f})
+    assert before == moved == split
+    assert key({"a.py": k + f.replace("def f", "def h"), "b.py": g}) != before
+    assert key({"a.py": k + f.replace("2 * x", "2 * x + 0"), "b.py": g}) != before
+    # a file that is not Python counts by its name and bytes
+    assert key({"a.py": k + f + g, "m.xml": "<mujoco/>"}) != key({"a.py": k + f + g,
+                                                                   "m.xml": "<mujoco />"})

@@ -109,6 +109,7 @@ from replica.experiments.ch5.runs import (
     Scale,
     SOMMap,
     _code_key,
+    _definitions_key,
     _env,
     _key,
     _learner,

@@ -162,23 +162,83 @@ def _named_code_key(module_names, names) -> str:
     return h.hexdigest()[:8]
 
 
+def _is_plumbing(node: ast.stmt) -> bool:
+    """Whether a module's top-level statement computes nothing a result depends on: an
+    import, ``__all__`` or a bare string."""
+    if isinstance(node, ast.Import | ast.ImportFrom):
+        return True
+    if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant):
+        return True
+    targets = getattr(node, "targets", None) or [getattr(node, "target", None)]
+    return any(isinstance(t, ast.Name) and t.id == "__all__" for t in targets)
+
+
+class _WithoutImports(ast.NodeTransformer):
+    """Drops the imports and the bare strings (attribute docstrings) inside functions and
+    classes: they name where code lives or describe it, and compute nothing."""
+
+    def visit_Import(self, node):
+        return None
+
+    visit_ImportFrom = visit_Import
+
+    def visit_Expr(self, node):
+        if isinstance(node.value, ast.Constant) and isinstance(node.value.value, str):
+            return None
+        return node
+
+
+def _without_imports(tree: ast.Module) -> ast.Module:
+    """``tree``'s top-level statements with the imports and bare strings inside them removed
+    (:class:`_WithoutImports`); top-level imports stay, for :func:`_is_plumbing`."""
+    tree.body = [n if isinstance(n, ast.Import | ast.ImportFrom | ast.Expr)
+                 else _WithoutImports().visit(n) for n in tree.body]
+    return tree
+
+
+def _definitions_key(files) -> str:
+    """A short hash of the code in ``files`` that does not depend on where it lives: the set
+    of their top-level statements (functions, classes, constants, each without docstrings,
+    comments and the imports in their bodies), leaving out imports and ``__all__``, in an
+    order of their own; a file
+    that is not Python counts by its name and bytes. Moving a definition between these
+    files, splitting one of them or reordering it keeps the key; renaming a definition, or
+    changing what it computes, changes it."""
+    parts = []
+    for f in files:
+        f = Path(f)
+        if not f.is_file():
+            continue
+        if f.suffix != ".py":
+            parts.append(f.name.encode() + b"\0" + f.read_bytes())
+            continue
+        tree = _without_imports(_without_docstrings(ast.parse(f.read_bytes(),
+                                                                filename=str(f))))
+        parts += [ast.dump(node).encode() for node in tree.body if not _is_plumbing(node)]
+    h = hashlib.sha256()
+    for digest in sorted(hashlib.sha256(p).digest() for p in parts):
+        h.update(digest)
+    return h.hexdigest()[:10]
+
+
+def _source_files() -> list[Path]:
+    """The code the cached results depend on: the agent, the SOM (its kernels and its
+    SOM_PAK file format), the Q-learner, and the simulated cell with its model files (its
+    README left out)."""
+    here = Path(__file__).resolve().parents[2]  # the package: replica/
+    return [*sorted((here / "agent").glob("*.py")),
+            *(here / "learning" / f for f in ("som.py", "_som_kernels.py", "sompak.py",
+                                              "qlearning.py")),
+            *sorted((here / "tasks" / "zebra").glob("*.py")),
+            *(f for f in sorted((here / "tasks" / "zebra" / "assets").glob("*"))
+              if f.suffix != ".md")]
+
+
 @functools.lru_cache(maxsize=1)
 def _source_hash() -> str:
-    """A key of the code the cached results depend on: the learner, the SOM and the simulated
-    cell (their code without docstrings and comments, and the model file; the model's README
-    is left out)."""
-    here = Path(__file__).resolve().parents[2]  # the package: replica/
-    files = [*sorted((here / "agent").glob("*.py")),
-             *(here / "learning" / f for f in ("som.py", "_som_kernels.py", "qlearning.py")),
-             *sorted((here / "tasks" / "zebra").glob("*.py")),
-             *(f for f in sorted((here / "tasks" / "zebra" / "assets").glob("*"))
-               if f.suffix != ".md")]
-    h = hashlib.sha256()
-    for f in files:
-        if f.is_file():
-            h.update(f.name.encode())
-            h.update(_code_key(f))
-    return h.hexdigest()[:10]
+    """A key of the code the cached results depend on (:func:`_source_files`), that holds
+    while code only moves among those files (:func:`_definitions_key`)."""
+    return _definitions_key(_source_files())
 
 
 #: the cache root a task of :func:`run_all` writes under: the client's, whichever process or
