@@ -16,7 +16,8 @@ from replica.learning.baselines import LVQ1Classifier
 from replica.learning.metrics import rates
 from replica.learning.msom import MultiSOMClassifier
 from replica.learning.som import SOM
-from replica.learning.sompak import read_cod, read_dat, write_dat
+from replica.learning import read_cod
+from replica.learning.sompak import read_dat, write_dat
 from replica.tasks import grid_learning as gl
 from replica.tasks import gridworld as gw
 from replica.tasks import peg2d

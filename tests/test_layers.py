@@ -147,3 +147,87 @@ def test_the_cell_loads_only_when_asked():
 
     with pytest.raises(AttributeError, match="no attribute 'NoSuchCell'"):
         t.NoSuchCell  # noqa: B018
+
+
+def import_circles(root: Path) -> list[list[str]]:
+    """The package's import circles (strongly connected groups of modules, each sorted):
+    ``from replica.x import y`` imports the module ``replica.x.y`` when there is one, and the
+    package ``replica.x`` (what its ``__init__`` imports) otherwise; imports inside functions
+    count."""
+    mods = {_module_name(p, root)[0]: p for p in sorted((root / "replica").rglob("*.py"))}
+    edges: dict[str, set] = {m: set() for m in mods}
+    for m, p in mods.items():
+        for node in ast.walk(ast.parse(p.read_text(), filename=str(p))):
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                targets = [f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in mods
+                           else node.module for a in node.names]
+            else:
+                continue
+            for t in targets:
+                while t not in mods and "." in t:
+                    t = t.rsplit(".", 1)[0]
+                if t in mods and t != m:
+                    edges[m].add(t)
+    # Tarjan's strongly connected components, iteratively
+    index, low, stack, on, out = {}, {}, [], set(), []
+    for start in mods:
+        if start in index:
+            continue
+        work = [(start, iter(sorted(edges[start])))]
+        index[start] = low[start] = len(index)
+        stack.append(start)
+        on.add(start)
+        while work:
+            v, it = work[-1]
+            w = next(it, None)
+            if w is not None:
+                if w not in index:
+                    index[w] = low[w] = len(index)
+                    stack.append(w)
+                    on.add(w)
+                    work.append((w, iter(sorted(edges[w]))))
+                elif w in on:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                comp = []
+                while True:
+                    u = stack.pop()
+                    on.discard(u)
+                    comp.append(u)
+                    if u == v:
+                        break
+                if len(comp) > 1:
+                    out.append(sorted(comp))
+    return sorted(out)
+
+
+#: the one import circle left, among chapter 5's and 6's experiments: it may shrink, and no
+#: other may appear
+KNOWN_CIRCLE = {"replica.experiments.ch5", "replica.experiments.ch5.analysis",
+                "replica.experiments.ch5.graph", "replica.experiments.ch5.runs",
+                "replica.experiments.ch5.sweeps", "replica.experiments.ch5_diagnostics",
+                "replica.experiments.ch5_diagnostics.runs",
+                "replica.experiments.ch5_diagnostics.sensing", "replica.experiments.ch6"}
+
+
+def test_no_new_import_circle():
+    circles = import_circles(SRC)
+    assert all(set(c) <= KNOWN_CIRCLE for c in circles), circles
+
+
+def test_the_circle_check_finds_a_circle_through_a_package(tmp_path):
+    pkg = tmp_path / "replica" / "p"
+    pkg.mkdir(parents=True)
+    (tmp_path / "replica" / "__init__.py").write_text("")
+    (pkg / "__init__.py").write_text("from replica.p.a import f\n")
+    (pkg / "a.py").write_text("from replica.p import b\n\ndef f():\n    return b.g()\n")
+    (pkg / "b.py").write_text("def g():\n    from replica.p import f\n    return 1\n")
+    assert import_circles(tmp_path) == [["replica.p", "replica.p.a", "replica.p.b"]]
+    (pkg / "b.py").write_text("def g():\n    return 1\n")
+    assert import_circles(tmp_path) == []

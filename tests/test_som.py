@@ -6,7 +6,8 @@ from sklearn.exceptions import NotFittedError
 
 from replica.learning import _som_kernels as _k
 from replica.learning.som import SOM, EpochSchedule, Phase, default_phases, lattice_positions
-from replica.learning.sompak import read_cod, read_dat, write_cod, write_dat
+from replica.learning import read_cod
+from replica.learning.sompak import read_dat, write_cod, write_dat
 
 
 def _blobs(seed=0, n=200):
@@ -378,6 +379,14 @@ def test_cod_and_dat_round_trip(tmp_path):
     assert (back.xdim, back.ydim, back.topology, back.neighborhood) == (3, 2, "hexa", "gaussian")
     np.testing.assert_allclose(back.codebook_, som.codebook_, rtol=1e-5)
     assert labels == ["a", None, "b", "c", None, "d"]
+    # a map read from SOM_PAK's file is a SOM_PAK map: trained and labelled as SOM_PAK does
+    assert back.order == "cyclic" and back.codebook_.dtype == np.float32
+    Xl = np.repeat(back.codebook_[:1], 4, axis=0).astype(np.float64)
+    back.label(Xl, np.array(["b", "a", "b", "a"]))   # a 2-2 tie on unit 0: vcal keeps "b"
+    assert back.unit_labels_[0] == "b"
+    from replica.learning import sompak
+    cod = sompak.read_codebook(tmp_path / "m.cod")
+    assert (cod.xdim, cod.ydim, cod.vectors.shape) == (3, 2, (6, 2))
     write_dat(tmp_path / "d.dat", X, labels=[str(v) for v in y])
     # numeric labels on every line look like a header dimension that is too small
     with pytest.raises(ValueError, match="gives dimension 2, but every line has 3 numbers"):

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from replica.learning.som import SOM, Phase, labels_from_hits
-from replica.learning.sompak import read_cod, read_dat, vcal_hitlists, vcal_labels
+from replica.learning import read_cod
+from replica.learning.sompak import read_dat, vcal_hitlists, vcal_labels
 
 RUN_C = Path(__file__).parent / "data" / "sompak-reference" / "C"
 

@@ -34,9 +34,17 @@ from replica.learning.qlearning import (
     moving_average,
     temperatures,
 )
-from replica.learning.som import SOM, EpochSchedule, Phase, default_phases, lattice_positions
-from replica.learning.sompak import (
+from replica.learning.som import (
+    SOM,
+    EpochSchedule,
+    Phase,
+    default_phases,
+    lattice_positions,
     read_cod,
+)
+from replica.learning.sompak import (
+    Codebook,
+    read_codebook,
     read_dat,
     vcal_hitlists,
     vcal_labels,
@@ -49,5 +57,5 @@ __all__ = ["SOM", "Phase", "EpochSchedule", "default_phases", "lattice_positions
            "Automaton", "NFAutomaton", "minimize", "from_transitions", "cell_fsa", "topology_fsa",
            "is_sublanguage", "transition_table_for_learning", "QParams", "learning_rate",
            "temperatures", "boltzmann_probabilities", "moving_average", "confusion_percent",
-           "rates", "read_dat", "write_dat", "read_cod", "write_cod", "vcal_labels",
-           "vcal_hitlists"]
+           "rates", "read_dat", "write_dat", "read_cod", "read_codebook", "Codebook",
+           "write_cod", "vcal_labels", "vcal_hitlists"]

@@ -42,14 +42,13 @@ from sklearn.base import (
 from sklearn.exceptions import NotFittedError
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+import replica.learning._som_kernels as _k
 from replica._validation import as_finite_2d, check_random_state
-from replica.learning import _som_kernels as _k
+from replica.learning.sompak import NEIGHBORHOODS, TOPOLOGIES, read_codebook, vcal_hitlists
 
-TOPOLOGIES = ("rect", "hexa")
-NEIGHBORHOODS = ("bubble", "gaussian")
 ORDERS = ("cyclic", "shuffle", "random")
 
-__all__ = ["SOM", "Phase", "EpochSchedule", "default_phases", "lattice_positions"]
+__all__ = ["SOM", "Phase", "EpochSchedule", "default_phases", "lattice_positions", "read_cod"]
 
 
 @dataclass(frozen=True)
@@ -461,7 +460,6 @@ class SOM(ClassNamePrefixFeaturesOutMixin, TransformerMixin, ClusterMixin, BaseE
         hits = np.zeros((self.n_units, len(classes)), dtype=np.int64)
         np.add.at(hits, (w, yi), 1)
         if ties == "sompak":
-            from replica.learning.sompak import vcal_hitlists
 
             lists = vcal_hitlists(w, yi, len(classes), n_units=self.n_units)
             index = np.array([h[0] if len(h) else -1 for h in lists], dtype=np.int64)
@@ -583,3 +581,15 @@ def labels_from_hits(hits: np.ndarray) -> np.ndarray:
     lab = np.argmax(hits, axis=1)
     lab[hits.sum(axis=1) == 0] = -1
     return lab
+
+
+def read_cod(path, *, numeric_labels: bool = False) -> tuple[SOM, list | None]:
+    """``(som, labels)`` from a SOM_PAK codebook file (:func:`replica.learning.sompak.
+    read_codebook`): the map carries the codebook and is set up as SOM_PAK trains
+    (``order="cyclic"``, float32), so that training on it and labelling it follow SOM_PAK
+    (:meth:`SOM.label` breaks ties as ``vcal`` does). ``labels``: the units' labels in the
+    file, None when it has none."""
+    cod = read_codebook(path, numeric_labels=numeric_labels)
+    som = SOM(cod.xdim, cod.ydim, topology=cod.topology, neighborhood=cod.neighborhood,
+              order="cyclic", dtype="float32").set_codebook(cod.vectors)
+    return som, cod.labels

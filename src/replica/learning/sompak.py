@@ -5,20 +5,41 @@
 one unit a line, row by row with x fastest, optionally followed by a label. Lines starting with
 ``#`` are comments.
 
-:func:`vcal_labels` and :func:`vcal_hitlists` label map units the way SOM_PAK's ``vcal`` does.
+:func:`read_codebook` reads a ``.cod`` file as it is (:class:`Codebook`);
+:func:`replica.learning.read_cod` makes a map of it. :func:`vcal_labels` and
+:func:`vcal_hitlists` label map units the way SOM_PAK's ``vcal`` does. The file format knows
+nothing of the map (:mod:`replica.learning.som` imports it, not the other way).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from numbers import Integral
 from os import PathLike
 from pathlib import Path
 
 import numpy as np
 
-from replica.learning.som import NEIGHBORHOODS, SOM, TOPOLOGIES
+__all__ = ["read_dat", "write_dat", "read_codebook", "Codebook", "write_cod", "vcal_labels",
+           "vcal_hitlists", "TOPOLOGIES", "NEIGHBORHOODS"]
 
-__all__ = ["read_dat", "write_dat", "read_cod", "write_cod", "vcal_labels", "vcal_hitlists"]
+#: SOM_PAK's map topologies and neighbourhood functions, as its files name them
+TOPOLOGIES = ("rect", "hexa")
+NEIGHBORHOODS = ("bubble", "gaussian")
+
+
+@dataclass(frozen=True)
+class Codebook:
+    """A SOM_PAK codebook file's contents: the header's map shape, topology and
+    neighbourhood, the units' vectors (row by row, x fastest) and their labels (None where a
+    unit has none; ``labels`` None when no unit has one)."""
+
+    xdim: int
+    ydim: int
+    topology: str
+    neighborhood: str
+    vectors: np.ndarray
+    labels: list | None
 
 
 def _rows(path):
@@ -106,9 +127,10 @@ def write_dat(path: str | PathLike, X, labels=None) -> None:
     _write_vectors(path, f"{X.shape[1]}", X, labels)
 
 
-def read_cod(path: str | PathLike, *, numeric_labels: bool = False) -> tuple[SOM, list | None]:
-    """``(som, labels)`` from a SOM_PAK codebook file; the SOM carries the codebook.
-    ``numeric_labels`` as for :func:`read_dat`."""
+def read_codebook(path: str | PathLike, *, numeric_labels: bool = False) -> Codebook:
+    """A SOM_PAK codebook file as it is (:class:`Codebook`), checked line by line;
+    ``numeric_labels`` as for :func:`read_dat`. :func:`replica.learning.read_cod` makes a map
+    of it."""
     lines = _rows(path)
     if not lines:
         raise ValueError(f"{path}: empty SOM_PAK codebook file")
@@ -128,12 +150,13 @@ def read_cod(path: str | PathLike, *, numeric_labels: bool = False) -> tuple[SOM
     if len(X) != xdim * ydim:
         raise ValueError(f"{path}: a {xdim}x{ydim} map needs {xdim * ydim} codebook lines, "
                          f"the file has {len(X)}")
-    som = SOM(xdim, ydim, topology=topol, neighborhood=neigh).set_codebook(X)
-    return som, (labels if any(lab is not None for lab in labels) else None)
+    return Codebook(xdim, ydim, topol, neigh, X,
+                    labels if any(lab is not None for lab in labels) else None)
 
 
-def write_cod(path: str | PathLike, som: SOM, labels=None) -> None:
-    """Write ``som``'s codebook in SOM_PAK format (6 significant digits, like SOM_PAK)."""
+def write_cod(path: str | PathLike, som, labels=None) -> None:
+    """Write ``som``'s codebook (a fitted :class:`replica.learning.SOM`) in SOM_PAK format
+    (6 significant digits, like SOM_PAK)."""
     som._check_fitted()
     head = f"{som.codebook_.shape[1]} {som.topology} {som.xdim} {som.ydim} {som.neighborhood}"
     _write_vectors(path, head, som.codebook_, labels)

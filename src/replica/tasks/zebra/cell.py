@@ -33,7 +33,7 @@ from numbers import Integral, Real
 import mujoco
 import numpy as np
 
-from replica.tasks.zebra import _cycles
+import replica.tasks.zebra._cycles as _cycles
 from replica.tasks.zebra.kinematics import _rot_error, chain_from_model
 from replica.tasks.zebra.scene import Scene, build_model
 from replica.tasks.zebra.sensor import KGF, ForceSensor, SignalProcessor

@@ -39,8 +39,8 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from scipy import signal
 
+import replica.tasks.zebra.render as _render
 from replica._validation import check_seed
-from replica.tasks.zebra import render as _render
 from replica.tasks.zebra.cell import Cell, ControlParams
 from replica.tasks.zebra.scene import Scene
 
