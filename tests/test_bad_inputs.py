@@ -52,11 +52,29 @@ CASES = [
     ("boltzmann empty", lambda: qlearning.boltzmann_probabilities([], 1.0), ValueError,
      "at least one action value"),
     ("boltzmann T 0", lambda: qlearning.boltzmann_probabilities([0.0], 0.0), ValueError,
-     "temperature must be a positive finite number"),
+     r"temperature must lie in \(0, inf\), got 0.0"),
     ("boltzmann T NaN", lambda: qlearning.boltzmann_probabilities([0.0], NAN), ValueError,
-     "temperature must be a positive finite number"),
+     "temperature must be a finite number, got nan"),
     ("boltzmann T inf", lambda: qlearning.boltzmann_probabilities([0.0], INF), ValueError,
-     "temperature must be a positive finite number"),
+     "temperature must be a finite number, got inf"),
+    ("boltzmann T str", lambda: qlearning.boltzmann_probabilities([0.0], "1"), TypeError,
+     "temperature must be a number, got str '1'"),
+    ("temperatures beta above 1", lambda: qlearning.temperatures(75.0, 0.5, 1.5, 3),
+     ValueError, r"beta must lie in \[0, 1\], got 1.5"),
+    ("temperatures tmax below tmin", lambda: qlearning.temperatures(0.1, 0.5, 0.9, 3),
+     ValueError, r"t_max \(at least t_min\) must lie in \[0.5, inf\), got 0.1"),
+    ("qparams alpha0 str", lambda: qlearning.QParams(alpha0="0.5"), TypeError,
+     "QParams.alpha0 must be a number, got str '0.5'"),
+    ("qparams n_trials bool", lambda: qlearning.QParams(n_trials=True), TypeError,
+     "QParams.n_trials must be an int, got bool True"),
+    ("qparams gamma nan", lambda: qlearning.QParams(gamma=NAN), ValueError,
+     "QParams.gamma must be a finite number, got nan"),
+    ("sensor noise nan", lambda: _force_sensor(noise_lsb=NAN), ValueError,
+     "ForceSensor.noise_lsb must be a finite number, got nan"),
+    ("sensor bits float", lambda: _force_sensor(bits=10.0), TypeError,
+     "ForceSensor.bits must be an int, got float 10.0"),
+    ("sensor lsb negative", lambda: _force_sensor(torque_lsb=-1.0), ValueError,
+     r"ForceSensor.torque_lsb \(N m\) must lie in \(0, inf\), got -1.0"),
     ("learning rate NaN n", lambda: qlearning.learning_rate(0.5, 300, [NAN]), ValueError,
      "n must be finite update counts"),
     ("learning rate negative n", lambda: qlearning.learning_rate(0.5, 300, -1), ValueError,
@@ -413,13 +431,13 @@ CASES += [
      ValueError, 'n must be a non\\-negative int \\(a number of tri'),
     ('ql qparams beta',
      lambda: ql.QParams(beta=1.5),
-     ValueError, 'QParams\\.beta out of range: 1\\.5'),
+     ValueError, r'QParams\.beta must lie in \[0, 1\], got 1\.5'),
     ('ql qparams tmin',
      lambda: ql.QParams(t_min=-1),
-     ValueError, 'QParams\\.t_min out of range: \\-1'),
+     ValueError, r'QParams\.t_min must lie in \(0, inf\), got -1'),
     ('ql qparams alpha0',
      lambda: ql.QParams(alpha0=0),
-     ValueError, 'QParams\\.alpha0 out of range: 0'),
+     ValueError, r'QParams\.alpha0 must lie in \(0, 1\], got 0'),
     ('ql symbol table',
      lambda: gl.current_symbol_table(0),
      ValueError, 'n_symbols must be a positive int, got 0'),
@@ -617,3 +635,8 @@ CASES += [
 def test_bad_input_gives_a_clear_error(call, exc, phrase):
     with pytest.raises(exc, match=phrase):
         call()
+
+
+def _force_sensor(**kw):
+    from replica.tasks.zebra import ForceSensor
+    return ForceSensor(**kw)

@@ -2,9 +2,33 @@
 
 from __future__ import annotations
 
-from numbers import Integral
+import math
+from numbers import Integral, Real
 
 import numpy as np
+
+
+def check_number(value, name: str, *, low: float | None = None, high: float | None = None,
+                 low_open: bool = False, high_open: bool = False,
+                 integer: bool = False) -> float | int:
+    """``value`` as a finite number (an int with ``integer``) within ``[low, high]`` (an end
+    is open with ``low_open``/``high_open``; None: unbounded). A bool, a string or another
+    type is a ``TypeError``; NaN, infinity or a value out of range a ``ValueError``. Every
+    message names ``name``, the value it got and what it expects."""
+    kind = "an int" if integer else "a number"
+    if isinstance(value, bool) or not isinstance(value, Integral if integer else Real):
+        raise TypeError(f"{name} must be {kind}, got {type(value).__name__} {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    lo_ok = low is None or (value > low if low_open else value >= low)
+    hi_ok = high is None or (value < high if high_open else value <= high)
+    if not (lo_ok and hi_ok):
+        left = "(" if low_open or low is None else "["
+        right = ")" if high_open or high is None else "]"
+        span = (f"{left}{'-inf' if low is None else low}, "
+                f"{'inf' if high is None else high}{right}")
+        raise ValueError(f"{name} must lie in {span}, got {value!r}")
+    return int(value) if integer else float(value)
 
 
 def as_finite_2d(X, name: str = "X") -> np.ndarray:

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from replica._validation import check_number
+
 __all__ = ["QParams", "learning_rate", "temperatures", "boltzmann_probabilities",
            "moving_average"]
 
@@ -43,14 +45,15 @@ class QParams:
     max_steps: int = 100
 
     def __post_init__(self):
-        checks = [("alpha0", 0 < self.alpha0 <= 1), ("tau", self.tau > 0),
-                  ("gamma", 0 <= self.gamma <= 1), ("t_min", self.t_min > 0),
-                  ("t_max", self.t_max >= self.t_min), ("beta", 0 <= self.beta <= 1),
-                  ("n_trials", int(self.n_trials) == self.n_trials and self.n_trials >= 1),
-                  ("max_steps", int(self.max_steps) == self.max_steps and self.max_steps >= 1)]
-        for name, ok in checks:
-            if not ok:
-                raise ValueError(f"QParams.{name} out of range: {getattr(self, name)!r}")
+        check_number(self.alpha0, "QParams.alpha0", low=0, high=1, low_open=True)
+        check_number(self.tau, "QParams.tau", low=0, low_open=True)
+        check_number(self.gamma, "QParams.gamma", low=0, high=1)
+        check_number(self.t_min, "QParams.t_min", low=0, low_open=True)
+        check_number(self.t_max, "QParams.t_max (at least t_min)", low=self.t_min)
+        check_number(self.beta, "QParams.beta", low=0, high=1)
+        check_number(self.reward, "QParams.reward")
+        check_number(self.n_trials, "QParams.n_trials", low=1, integer=True)
+        check_number(self.max_steps, "QParams.max_steps", low=1, integer=True)
 
 
 def learning_rate(alpha0: float, tau: float, n) -> np.ndarray:
@@ -65,17 +68,20 @@ def learning_rate(alpha0: float, tau: float, n) -> np.ndarray:
 
 
 def temperatures(t_max: float, t_min: float, beta: float, n: int) -> np.ndarray:
-    """Eq. 3.18: the temperatures of trials 0..n-1, ``T(0) = Tmax``."""
+    """Eq. 3.18: the temperatures of trials 0..n-1, ``T(0) = Tmax``, decaying towards
+    ``Tmin`` by ``beta`` (in ``[0, 1]``) a trial."""
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
         raise ValueError(f"n must be a non-negative int (a number of trials), got {n!r}")
+    t_min = check_number(t_min, "t_min", low=0, low_open=True)
+    check_number(t_max, "t_max (at least t_min)", low=t_min)
+    check_number(beta, "beta", low=0, high=1)
     k = np.arange(n)
     return t_min + (t_max - t_min) * beta**k
 
 
 def boltzmann_probabilities(q, temperature: float) -> np.ndarray:
     """Eq. 3.17: action probabilities ``exp(Q / T) / sum exp(Q / T)`` (last axis)."""
-    if not (temperature > 0 and math.isfinite(temperature)):
-        raise ValueError(f"temperature must be a positive finite number, got {temperature!r}")
+    check_number(temperature, "temperature", low=0, low_open=True)
     q = np.asarray(q, dtype=float)
     if q.ndim == 0 or q.shape[-1] == 0:
         raise ValueError(f"q must hold at least one action value, got shape {q.shape}")

@@ -21,7 +21,7 @@ import numba
 import numpy as np
 from scipy import signal
 
-from replica._validation import check_random_state
+from replica._validation import check_number, check_random_state
 
 __all__ = ["KGF", "ForceSensor", "SignalProcessor", "butterworth", "EQ_5_1"]
 
@@ -66,12 +66,10 @@ class ForceSensor:
     random_state: int | np.random.Generator | None = 0
 
     def __post_init__(self):
-        if self.force_lsb <= 0 or self.torque_lsb <= 0:
-            raise ValueError("force_lsb and torque_lsb must be positive")
-        if not 4 <= self.bits <= 24:
-            raise ValueError(f"bits must lie in [4, 24], got {self.bits}")
-        if self.noise_lsb < 0:
-            raise ValueError(f"noise_lsb must be non-negative, got {self.noise_lsb}")
+        check_number(self.force_lsb, "ForceSensor.force_lsb (N)", low=0, low_open=True)
+        check_number(self.torque_lsb, "ForceSensor.torque_lsb (N m)", low=0, low_open=True)
+        check_number(self.bits, "ForceSensor.bits", low=4, high=24, integer=True)
+        check_number(self.noise_lsb, "ForceSensor.noise_lsb", low=0)
         self.lsb = np.array([self.force_lsb] * 3 + [self.torque_lsb] * 3)
         self.levels = 2 ** (self.bits - 1)
         self.reseed(self.random_state)
