@@ -36,7 +36,7 @@ __all__ = ["Target", "TARGETS", "Parameter", "PARAMETERS", "STUDY_PHYSICS", "Set
            "reference_setting", "identified_setting", "measure", "misfit", "study", "trials_table", "JOURNAL",
            "SCALES", "CalibrationScale", "fit_table", "history", "importances", "journal_path",
            "REFERENCE_MEASUREMENTS", "reference_measurements", "check_point", "information",
-           "tradeoff",
+           "tradeoff", "IDENTIFIED", "rounded", "write_identified",
            "point_setting"]
 
 PEGS = ("cylinder", "square", "triangle")
@@ -384,6 +384,49 @@ def information(settings: dict, pegs=("square", "triangle"), trials: int = 100,
     return pd.DataFrame(rows)
 
 
+#: the identified cell's record, beside the journal: the chosen point, its values, and the
+#: cell measured again as the model's defaults hold it
+IDENTIFIED = Path("data") / "calibration" / "identified.json"
+
+
+def rounded(values: dict) -> dict:
+    """A point's values to three significant figures, as the model's defaults hold them."""
+    return {k: float(f"{v:.3g}") for k, v in values.items()}
+
+
+def write_identified(number: int, journal: Path | None = None, workers=None,
+                     mode: str = "check") -> dict:
+    """Record point ``number`` as the identified cell (:data:`IDENTIFIED`): its values, its
+    measurements in the study, and the measurements of the identified cell as the model's
+    defaults hold it (:func:`identified_setting`, ``mode`` scale: 300 random trials per peg).
+    Refuses when the defaults are not the point's values to three significant figures."""
+    import json
+
+    from replica.tasks.zebra import cell_variant
+    table = trials_table(journal)
+    row = table[table["number"] == number]
+    if row.empty or row["state"].iloc[0] != "COMPLETE":
+        raise ValueError(f"point {number} is not a complete point of the study")
+    values = dict(point_setting(number, journal).values)
+    scene, control = cell_variant("identified")
+    have = {p.name: getattr(scene if p.where == "scene" else control, p.name)
+            for p in PARAMETERS}
+    want = rounded(values)
+    if have != want:
+        raise ValueError(f"the model's defaults {have} are not point {number}'s values "
+                         f"{want}: set them in Scene and ControlParams first")
+    out = measure(identified_setting(), mode, "all", workers)
+    study = {t.name: float(row[f"user_attrs_{t.name}"].iloc[0]) for t in TARGETS}
+    record = {"point": number, "params": values, "defaults": want,
+              "study": {"trials": SCALES["full"].trials, "measurements": study},
+              "check": {"mode": mode, "trials": SCALES[mode].trials, "measurements": out,
+                        "misfit": misfit(out)}}
+    path = project_root() / IDENTIFIED if journal is None else _journal(journal).parent / \
+        IDENTIFIED.name
+    path.write_text(json.dumps(record, indent=1) + "\n")
+    return record
+
+
 def journal_path() -> Path:
     """Where the committed study's journal lies (:data:`JOURNAL` under the project root)."""
     return project_root() / JOURNAL
@@ -556,7 +599,14 @@ def main(argv=None):
     ap.add_argument("--information", type=int, default=None, metavar="N",
                     help="the information table of point N against the rigid grasp, written "
                          "beside the journal")
+    ap.add_argument("--identified", type=int, default=None, metavar="N",
+                    help="record point N as the identified cell (the model's defaults must "
+                         "hold its values) and measure it on 300 starts per peg")
     args = ap.parse_args(argv)
+    if args.identified is not None:
+        out = write_identified(args.identified, args.journal, args.workers)
+        print(pd.Series(out["check"]["measurements"]).to_string())
+        return out
     if args.information is not None:
         t = information({"rigid grasp": reference_setting(),
                          f"point {args.information}": point_setting(args.information,
