@@ -194,3 +194,28 @@ def test_tradeoff_names_the_closest_point_per_target_and_what_it_costs_the_other
     assert tie.loc["triangle minus square, random within 20 s", "points meeting it"] == 0
     with pytest.raises(ValueError, match="no complete point"):
         cal.tradeoff(_table([("PRUNED", a)]))
+
+
+def test_the_identified_table_sets_each_target_beside_the_cells():
+    meas = {t.name: t.value for t in cal.TARGETS}
+    meas["cylinder random within 60 s"] = 0.6
+    record = {"point": 7, "study": {"measurements": meas}, "check": {"measurements": meas}}
+    t = cal.identified_table(record, reference={n: 0.0 for n in meas}).set_index("target")
+    assert list(t.columns) == ["thesis", "tolerance", "kind", "point 7 (study)",
+                               "identified cell", "met", "rigid grasp"]
+    assert not t.loc["cylinder random within 60 s", "met"]
+    assert t.loc["square random within 20 s", "met"]
+    # an "above" target at exactly its value is not met
+    assert not t.loc["triangle minus square, random within 20 s", "met"]
+
+
+def test_the_information_pivot_puts_the_cells_side_by_side():
+    import pandas as pd
+    rows = [{"cell": c, "peg": "square", "target": "octant", "torques": k, "n": 10,
+             "chance": 0.2, "accuracy": a}
+            for c, a in (("rigid grasp", 0.5), ("identified", 0.7)) for k in cal.TORQUE_SETS]
+    wide = cal.information_pivot(pd.DataFrame(rows))
+    assert list(wide.columns) == ["peg", "target", "torques", "chance", "rigid grasp",
+                                  "identified"]
+    assert len(wide) == len(cal.TORQUE_SETS)
+    assert (wide["identified"] == 0.7).all() and (wide["chance"] == 0.2).all()

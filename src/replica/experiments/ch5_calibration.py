@@ -36,7 +36,8 @@ __all__ = ["Target", "TARGETS", "Parameter", "PARAMETERS", "STUDY_PHYSICS", "Set
            "reference_setting", "identified_setting", "measure", "misfit", "study", "trials_table", "JOURNAL",
            "SCALES", "CalibrationScale", "fit_table", "history", "importances", "journal_path",
            "REFERENCE_MEASUREMENTS", "reference_measurements", "check_point", "information",
-           "tradeoff", "IDENTIFIED", "rounded", "write_identified",
+           "tradeoff", "IDENTIFIED", "rounded", "write_identified", "identified",
+           "identified_table", "information_pivot",
            "point_setting"]
 
 PEGS = ("cylinder", "square", "triangle")
@@ -425,6 +426,43 @@ def write_identified(number: int, journal: Path | None = None, workers=None,
         IDENTIFIED.name
     path.write_text(json.dumps(record, indent=1) + "\n")
     return record
+
+
+def identified(path: Path | None = None) -> dict:
+    """The identified cell's record (:func:`write_identified`), read from :data:`IDENTIFIED`."""
+    import json
+    path = project_root() / IDENTIFIED if path is None else Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no identified cell recorded at {path}; run `python -m "
+                                "replica.experiments.ch5_calibration --identified N`")
+    return json.loads(path.read_text())
+
+
+def identified_table(record: dict, reference: dict | None = None) -> pd.DataFrame:
+    """Each target against the identified cell: the thesis's value and tolerance, the chosen
+    point in the study (100 trials per peg), the identified cell as the defaults hold it,
+    measured again (300 trials per peg), whether that meets the target, and, with
+    ``reference``, the rigid grasp's measurements."""
+    rows = []
+    for t in TARGETS:
+        v = float(record["check"]["measurements"][t.name])
+        row = {"target": t.name, "thesis": t.value, "tolerance": t.tolerance, "kind": t.kind,
+               f"point {record['point']} (study)": record["study"]["measurements"][t.name],
+               "identified cell": v, "met": _met(t, v)}
+        if reference is not None:
+            row["rigid grasp"] = float(reference[t.name])
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def information_pivot(table: pd.DataFrame) -> pd.DataFrame:
+    """:func:`information`'s table for reading: one row per peg, target and set of torques,
+    the classifier's accuracy per cell beside chance."""
+    wide = table.pivot_table(index=["peg", "target", "torques"], columns="cell",
+                             values="accuracy", sort=False)
+    chance = table.groupby(["peg", "target", "torques"], sort=False)["chance"].max()
+    wide.insert(0, "chance", chance)
+    return wide.reset_index()
 
 
 def journal_path() -> Path:
