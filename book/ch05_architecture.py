@@ -280,9 +280,29 @@ else:
     rigid = cal.reference_measurements() if reference_path.exists() else None
     fit = cal.fit_table(study_table, rigid)
     print(f"the targets against the best point (number {fit.attrs['point']})"
-          + (" and chapter 5's cell (the rigid grasp):" if rigid else ":"))
+          + (" and chapter 5's earlier cell (the rigid grasp):" if rigid else ":"))
     display(fit.drop(columns="source"))
     display(cal.importances().round(3).to_frame())
+
+# %% [markdown]
+# The chapter runs on the identified cell: the model's defaults hold the chosen point's values
+# (`replica.tasks.zebra.cell_variant("identified")`; the earlier cell is
+# `cell_variant("rigid grasp")`). It was measured again on 300 random trials per peg. Where a
+# target is missed, the trade-off table tells whether any point of the study met it, and what
+# meeting it cost the other targets. The information table then asks what the readings at rest
+# tell of the direction to the hole and of the yaw error's sign, in each cell: a classifier's
+# accuracy on all three torques, on the two across the peg, and on the one about its axis.
+
+# %%
+if cal.journal_path().exists() and (cal.journal_path().parent / cal.IDENTIFIED.name).exists():
+    record = cal.identified()
+    ident = cal.identified_table(record, rigid)
+    replica.book.figures.save(ident, "ch5.2-identified-cell")
+    replica.book.figures.save(cal.tradeoff(study_table).round(3), "ch5.2-calibration-tradeoff")
+    info_csv = cal.journal_path().parent / f"information-{record['point']}.csv"
+    if info_csv.exists():
+        replica.book.figures.save(cal.information_pivot(pd.read_csv(info_csv)).round(3),
+                                  "ch5.2-cell-information")
 
 # %% [markdown]
 # ## Sect. 5.3: learning to insert
