@@ -40,8 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
-from replica.learning.som import SOM, Phase
 from replica.learning import read_cod
+from replica.learning.som import SOM, Phase
 from replica.learning.sompak import read_dat, write_cod, write_dat
 
 ROOT = Path(__file__).resolve().parents[1]

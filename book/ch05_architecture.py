@@ -37,28 +37,37 @@ control = ControlParams()
 print(f"mode={mode} seed={seed}")
 
 # %% tags=["remove-input"]
+_scene, _ctl = Scene(), ControlParams()     # the identified cell (the model's defaults)
 display(claims.assume(
     "The Zebra ZERO's dimensions, masses and joint limits are not published in the thesis; "
     "link lengths come from a hobbyist's model of the arm and the rest are estimates "
-    "(src/replica/zebra/assets/README.md lists each value and its source).",
+    "(src/replica/tasks/zebra/assets/README.md lists each value and its source).",
     "Physics: MuJoCo 4.0.1, 1.79 ms step (4 per 140 Hz cycle), implicitfast, elliptic cones, "
-    "the legacy collision pipeline; peg-platform contacts with solref 5 ms, margin 0, "
-    "friction 0.35 (wood on resin, an estimate).",
-    "The gripper holds the peg with a rotational stiffness of 50 N m/rad about the two axes "
-    "across it (an estimate; flat pads on a flat face give tens of N m/rad, small rubber "
-    "fingertip pads and the wrist's gear-head backlash about 1 N m/rad: 'Why it learns' "
-    "measures both); the arm's joint servos stand for the motor control board.",
+    f"the legacy collision pipeline; peg-platform contacts with solref "
+    f"{_scene.contact_time * 1e3:.2f} ms, impratio {_scene.impratio:g}, margin 0, friction "
+    f"{_scene.friction:g} (wood on resin).",
+    f"The gripper holds the peg with a rotational stiffness of {_scene.grasp_stiffness:g} "
+    "N m/rad about the two axes across it and "
+    f"{_scene.grasp_twist_stiffness:g} N m/rad about its own axis: a peg between two fingers "
+    "tilts and turns in them. The arm's joint servos stand for the motor control board.",
     "Sensor noise: white, 0.6 LSB before the 10-bit converter (Fig. 5.6's spectrum is not "
     "printed); the torque resolution is assumed to be 15 g at 1 cm.",
-    "Compliant motion: one step is 1 mm (or 3 degrees) in 70 cycles; the normal force loop "
-    "(1 mm/s per N) runs on the unfiltered sample of each cycle; guarded moves at 5 mm/s. The "
-    "thesis gives the thresholds, set point and cycle counts, not these.",
-    "Damping control (Fig. 5.11) with low tangential gains: 0.4 mm/s per N along the surface "
-    "and 0.6 rad/s per N m about the hole axis, the largest that keep sliding friction from "
-    "holding a step back by more than about a tenth; they act during the motions, pauses and "
-    "sensing, not during guarded moves. The thesis says only 'low values'.",
-    "The pegs' bottom edges are broken by a 0.5 mm, 45-degree chamfer (an estimate: wooden "
-    "pegs have no sharp edges); the holes are chamferless, as in the thesis.",
+    f"Compliant motion: one step is {_ctl.step_length * 1e3:.3g} mm (or "
+    f"{_ctl.step_angle_deg:g} degrees) in 70 cycles; the normal force loop (1 mm/s per N) "
+    "runs on the unfiltered sample of each cycle; guarded moves at 5 mm/s. The thesis gives "
+    "the thresholds, set point and cycle counts, not these.",
+    f"Damping control (Fig. 5.11) with low gains: {_ctl.tangential_gain * 1e3:.3g} mm/s per N "
+    f"along the surface and {_ctl.rotational_gain:g} rad/s per N m about the hole axis; they "
+    "act during the motions, pauses and sensing, not during guarded moves. The thesis says "
+    "only 'low values'.",
+    f"The pegs' bottom edges are broken by a {_scene.edge_break * 1e3:.2g} mm, 45-degree "
+    "chamfer (wooden pegs have no sharp edges); the holes are chamferless, as in the thesis.",
+    "The ten values above that the thesis does not print (friction, contact time constant "
+    "and impratio, the grasp's two stiffnesses, the step sizes, the two damping gains and "
+    "the edge break) were identified against the thesis's measurements of the real cell "
+    "without learning: the random success rates and the force-torque correlations (the "
+    "section 'The cell against the real cell's measurements'). No learning result entered "
+    "the fit, so the learning results below test the identified cell.",
     "Torques are about the sensor's origin, 114 mm above the peg tip, in tool axes (z along "
     "the peg, away from the flange), so pressing down reads Fz < 0 as in the thesis.",
 ))
@@ -177,7 +186,7 @@ replica.book.figures.save(fig, "ch5.2-filters");
 #
 # With a sharp-edged peg held by a stiff position controller, the simulated peg enters only
 # within the nominal clearance of the hole's axis (0.075 mm for the cylinder; the tests measure
-# it), and a random walk of 1 mm steps seldom comes that close: 3-10% of random 20 s trials
+# it), and a random walk of millimetre steps seldom comes that close: 3-10% of random 20 s trials
 # succeed, against the 38% of the thesis's early, nearly random trials. The real cell caught the
 # peg from further off. Two mechanisms of the real robot are in the model, each an estimate:
 # the pegs' broken edges, and the low but not zero tangential gains of the damping controller
@@ -286,8 +295,10 @@ else:
 
 # %% [markdown]
 # The chapter runs on the identified cell: the model's defaults hold the chosen point's values
-# (`replica.tasks.zebra.cell_variant("identified")`; the earlier cell is
-# `cell_variant("rigid grasp")`). It was measured again on 300 random trials per peg. Where a
+# to three significant figures (`replica.tasks.zebra.cell_variant("identified")`; the earlier
+# cell is `cell_variant("rigid grasp")`). The study's best points were measured again on 300
+# random trials per peg, and the one the study's objective ranks best there was chosen; as the
+# defaults hold it, it was measured a third time. Where a
 # target is missed, the trade-off table tells whether any point of the study met it, and what
 # meeting it cost the other targets. The information table then asks what the readings at rest
 # tell of the direction to the hole and of the yaw error's sign, in each cell: a classifier's
@@ -296,6 +307,7 @@ else:
 # %%
 if cal.journal_path().exists() and (cal.journal_path().parent / cal.IDENTIFIED.name).exists():
     record = cal.identified()
+    replica.book.figures.save(cal.checked_points().round(3), "ch5.2-calibration-checked")
     ident = cal.identified_table(record, rigid)
     replica.book.figures.save(ident, "ch5.2-identified-cell")
     replica.book.figures.save(cal.tradeoff(study_table).round(3), "ch5.2-calibration-tradeoff")
@@ -334,9 +346,10 @@ display(claims.assume(
     "give Mz, a tenth of Mx's and My's spread, equal weight; in this cell that cost the map "
     "information about the direction to the hole and added none about the yaw sign ('Why "
     "it learns').",
-    "The rotation step is 3 degrees: two steps cross the edges of the thesis's angle segments "
-    "(+-4.67 degrees), and the yaws a trial can reach, e0 + 3k, come within 1.5 degrees of "
-    "zero from every start, inside the peg's capture window of about +-2 degrees.",
+    f"The rotation step is {_ctl.step_angle_deg:g} degrees (identified): two steps cross the "
+    "edges of the thesis's angle segments (+-4.67 degrees), and the yaws a trial can reach, "
+    f"e0 + {_ctl.step_angle_deg:g}k, come within {_ctl.step_angle_deg / 2:.2g} degrees of "
+    "zero from every start.",
     "The SOM's vectors are the filtered (Mx, My, Mz) of every cycle of each sensing phase of "
     "random trials (20 s timeout), while the peg presses on the surface.",
     "Insertion time counts from the guarded move at the nominal goal to the end of the trial.",

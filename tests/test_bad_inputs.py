@@ -9,14 +9,13 @@ import pytest
 from replica import agent, datasets
 from replica._validation import check_random_state, check_seed_key
 from replica.agent import LocationRegions, QLearner, SOMFeatures
-from replica.learning import elman, metrics, qlearning
+from replica.learning import elman, metrics, qlearning, read_cod
 from replica.learning import qlearning as ql
 from replica.learning import som as som_mod
 from replica.learning.baselines import LVQ1Classifier
 from replica.learning.metrics import rates
 from replica.learning.msom import MultiSOMClassifier
 from replica.learning.som import SOM
-from replica.learning import read_cod
 from replica.learning.sompak import read_dat, write_dat
 from replica.tasks import grid_learning as gl
 from replica.tasks import gridworld as gw

@@ -192,6 +192,7 @@ def test_tradeoff_names_the_closest_point_per_target_and_what_it_costs_the_other
     tie = cal.tradeoff(_table([("COMPLETE", {**a, "triangle minus square, random within "
                                                    "20 s": 0.14 - 0.14})])).set_index("target")
     assert tie.loc["triangle minus square, random within 20 s", "points meeting it"] == 0
+    assert tie.loc["triangle minus square, random within 20 s", "miss (tolerances)"] > 0
     with pytest.raises(ValueError, match="no complete point"):
         cal.tradeoff(_table([("PRUNED", a)]))
 
@@ -219,3 +220,18 @@ def test_the_information_pivot_puts_the_cells_side_by_side():
                                   "identified"]
     assert len(wide) == len(cal.TORQUE_SETS)
     assert (wide["identified"] == 0.7).all() and (wide["chance"] == 0.2).all()
+
+
+def test_checked_points_rank_the_remeasured_points_by_the_studys_objective(tmp_path):
+    import json
+    good = {t.name: t.value for t in cal.TARGETS}
+    worse = {**good, "square random within 20 s": 0.30}
+    journal = tmp_path / "study.journal"
+    (tmp_path / "check-3.json").write_text(json.dumps({"point": 3, "measurements": worse}))
+    (tmp_path / "check-5-rounded.json").write_text(json.dumps(
+        {"point": 5, "defaults": {}, "check": {"measurements": good}}))
+    t = cal.checked_points(journal)
+    assert list(t["point"]) == [5, 3] and list(t["values"]) == ["rounded", "exact"]
+    assert t["misfit"].iloc[1] == pytest.approx(cal.misfit(worse))
+    with pytest.raises(FileNotFoundError, match="no checked point"):
+        cal.checked_points(tmp_path / "empty" / "study.journal")

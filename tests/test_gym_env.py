@@ -44,7 +44,10 @@ def test_registered_ids_build_the_thesis_cells(peg, n_actions, timeout):
         assert box.shape == shape and box.dtype == np.float64
         assert np.all(np.isfinite(box.low)) and np.all(np.isfinite(box.high))
     assert space["time"].high == pytest.approx(timeout + 507 / 140)
-    np.testing.assert_allclose(space["location"].high, [0.006, 0.006, 17.0])
+    c = u.control       # the exploration area's border plus one step
+    np.testing.assert_allclose(space["location"].high,
+                               [c.explore_half_width + c.step_length] * 2
+                               + [c.explore_half_angle_deg + c.step_angle_deg])
     # the sensor's 10-bit span (1023 LSBs of 15 g, or 15 g at 1 cm) times the filter's l1 gain
     np.testing.assert_allclose(space["force"].high, 1.09153 * 1023 * 0.015 * 9.80665, rtol=1e-5)
     np.testing.assert_allclose(space["torque"].high, space["force"].high / 100)

@@ -5,8 +5,8 @@ import pytest
 from sklearn.exceptions import NotFittedError
 
 from replica.learning import _som_kernels as _k
-from replica.learning.som import SOM, EpochSchedule, Phase, default_phases, lattice_positions
 from replica.learning import read_cod
+from replica.learning.som import SOM, EpochSchedule, Phase, default_phases, lattice_positions
 from replica.learning.sompak import read_dat, write_cod, write_dat
 
 

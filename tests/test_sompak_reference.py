@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from replica.learning.som import SOM, Phase, labels_from_hits
 from replica.learning import read_cod
+from replica.learning.som import SOM, Phase, labels_from_hits
 from replica.learning.sompak import read_dat, vcal_hitlists, vcal_labels
 
 RUN_C = Path(__file__).parent / "data" / "sompak-reference" / "C"

@@ -20,6 +20,7 @@ from replica.tasks.zebra import (
     SimulationUnstable,
     build_model,
     butterworth,
+    cell_variant,
     chain_from_model,
 )
 from replica.tasks.zebra.kinematics import _rot_error
@@ -29,6 +30,13 @@ from replica.tasks.zebra.scene import hole_polygon
 @pytest.fixture(scope="module")
 def cells():
     return {peg: Cell(Scene(peg=peg)) for peg in PEGS}
+
+
+@pytest.fixture(scope="module")
+def rigid_cells():
+    """The rigid grasp (``cell_variant("rigid grasp")``): the controller's own mechanics,
+    with a peg that neither turns nor tilts in the fingers to speak of."""
+    return {peg: Cell(*cell_variant("rigid grasp", peg=peg)) for peg in PEGS}
 
 
 # ---------------------------------------------------------------------------- kinematics
@@ -124,12 +132,14 @@ def _captured(cell, offset, yaw=0.0, cycles=8):
 def test_broken_edge_and_damping_control_capture_the_peg(peg, offset, yaw):
     """Beyond the clearance but on the broken edge, the held normal force pushes the peg
     sideways (or turns it) into the hole; a sharp edge, or a stiff controller holding a
-    stiffly grasped peg, does not. (With the compliant grasp the peg's own tilt in the
-    fingers can carry it over the edge even under a stiff controller.)"""
+    stiffly grasped peg (the rigid grasp's, which neither turns nor tilts), does not. (With
+    a compliant grasp the peg's own tilt or twist in the fingers can carry it over the edge
+    even under a stiff controller.)"""
     assert _captured(Cell(Scene(peg=peg)), offset, yaw)
     assert not _captured(Cell(Scene(peg=peg, edge_break=0.0)), offset, yaw)
+    rigid, _ = cell_variant("rigid grasp", peg=peg)
     stiff = ControlParams(tangential_gain=0.0, rotational_gain=0.0)
-    assert not _captured(Cell(Scene(peg=peg, grasp_stiffness=50.0), stiff), offset, yaw)
+    assert not _captured(Cell(rigid, stiff), offset, yaw)
 
 
 def _enters(cell, offset):
@@ -160,8 +170,8 @@ def test_entry_stops_at_the_nominal_clearance(peg, direction):
 
 
 @pytest.mark.parametrize("peg", list(PEGS))
-def test_sliding_holds_the_normal_force(cells, peg):
-    cell = cells[peg]
+def test_sliding_holds_the_normal_force(rigid_cells, peg):
+    cell = rigid_cells[peg]
     cell.reset(offset=(0.002, 0.0015))
     assert cell.approach() is False
     cell.pause()
@@ -186,7 +196,7 @@ def test_sliding_holds_the_normal_force(cells, peg):
 
 @pytest.mark.parametrize("peg", sorted(PEGS))
 def test_sliding_holds_the_normal_force_tightly_with_a_stiff_grasp(peg):
-    cell = Cell(Scene(peg=peg, grasp_stiffness=50.0))
+    cell = Cell(*cell_variant("rigid grasp", peg=peg))
     cell.reset(offset=(0.002, 0.0015))
     assert cell.approach() is False
     cell.pause()
@@ -222,8 +232,8 @@ def test_rim_torque_points_towards_the_hole(cells, direction):
     assert 0.008 < lever < 0.018
 
 
-def test_location_estimate_accumulates_commanded_motion(cells):
-    cell = cells["cylinder"]
+def test_location_estimate_accumulates_commanded_motion(rigid_cells):
+    cell = rigid_cells["cylinder"]
     cell.reset(offset=(0.002, 0.0))
     cell.approach()
     # the damping control lets sliding friction hold a step back by about a tenth
@@ -239,7 +249,7 @@ def test_location_estimate_accumulates_commanded_motion(cells):
     lag = 0.35 * abs(cell.control.force_setpoint) * 0.04 ** 2 / k
     err = np.linalg.norm(cell.peg_offset()[:2] - ([0.002, 0.0] + cell.location[:2]))
     assert err < lag + 1.5e-4
-    stiff = Cell(Scene(peg="cylinder", grasp_stiffness=50.0))
+    stiff = Cell(*cell_variant("rigid grasp", peg="cylinder"))
     stiff.reset(offset=(0.002, 0.0))
     stiff.approach()
     stiff.compliant_move(90.0)
@@ -258,8 +268,8 @@ def test_exploration_stops_at_the_area_border(cells):
     assert cell.location[0] > cell.control.explore_half_width - 0.0003
 
 
-def test_rotation_steps_turn_the_square_peg(cells):
-    cell = cells["square"]
+def test_rotation_steps_turn_the_square_peg(rigid_cells):
+    cell = rigid_cells["square"]
     cell.reset(offset=(0.002, 0.002), yaw_error_deg=2.0)
     cell.approach()
     cell.compliant_move(rotation=-1)
@@ -534,8 +544,8 @@ def test_cell_refuses_a_sensor_it_cannot_compile():
 
 # ---------------------------------------------------------------------------- faster cell
 def test_timestep_and_contact_time_constant_are_validated_together():
-    assert Scene().contact_time == 0.005                    # four steps a cycle, 5 ms
-    fast = Scene(timestep=1 / 280)                          # two steps a cycle
+    assert Scene(contact_timeconst=None).contact_time == 0.005   # four steps a cycle: 5 ms
+    fast = Scene(timestep=1 / 280, contact_timeconst=None)  # two steps a cycle
     assert fast.substeps == 2 and fast.contact_time == pytest.approx(2 / 280)
     assert build_model(fast).geom("peg").solref[0] == pytest.approx(2 / 280)
     assert Scene(timestep=1 / 280, contact_timeconst=0.01).contact_time == 0.01

@@ -13,6 +13,8 @@ so that chapter 5's learning claims stay an out-of-sample test of the identified
 - :func:`study`: an Optuna study over the unknowns (a seeded TPE sampler, a median pruner on
   the short-timeout rates, measured first), kept in an Optuna journal file so that it resumes
   where it stopped; :func:`trials_table` reads it.
+- :func:`checked_points`, :func:`write_identified`: the best points measured again on 300 trials
+  per peg, and the identified cell (the model's defaults); :func:`tradeoff`, :func:`information`.
 
 Every setting is a :class:`Setting` of ``Scene`` and ``ControlParams`` fields, on the model's
 physics (:data:`STUDY_PHYSICS`).
@@ -33,11 +35,12 @@ import pandas as pd
 from replica._project import project_root
 
 __all__ = ["Target", "TARGETS", "Parameter", "PARAMETERS", "STUDY_PHYSICS", "Setting",
-           "reference_setting", "identified_setting", "measure", "misfit", "study", "trials_table", "JOURNAL",
+           "reference_setting", "identified_setting", "measure", "misfit", "study",
+           "trials_table", "JOURNAL",
            "SCALES", "CalibrationScale", "fit_table", "history", "importances", "journal_path",
            "REFERENCE_MEASUREMENTS", "reference_measurements", "check_point", "information",
            "tradeoff", "IDENTIFIED", "rounded", "write_identified", "identified",
-           "identified_table", "information_pivot",
+           "identified_table", "information_pivot", "checked_points",
            "point_setting"]
 
 PEGS = ("cylinder", "square", "triangle")
@@ -428,6 +431,26 @@ def write_identified(number: int, journal: Path | None = None, workers=None,
     return record
 
 
+def checked_points(journal: Path | None = None) -> pd.DataFrame:
+    """The study's points measured again on 300 random trials per peg (the ``check-*.json``
+    files beside the journal: :func:`check_point`, of a point's exact values, and
+    ``check-<N>-rounded.json``, of its values to three significant figures as
+    :func:`write_identified` measures them), one row each: the point, which values, the
+    misfit and every target's measurement, lowest misfit first. The identified cell is the
+    first: of the points checked, the one the study's objective ranks best on 300 trials."""
+    import json
+    rows = []
+    for f in sorted(_journal(journal).parent.glob("check-*.json")):
+        rec = json.loads(f.read_text())
+        meas = rec["check"]["measurements"] if "check" in rec else rec["measurements"]
+        rows.append({"point": int(rec["point"]),
+                     "values": "rounded" if "defaults" in rec else "exact",
+                     "misfit": misfit(meas), **{t.name: meas[t.name] for t in TARGETS}})
+    if not rows:
+        raise FileNotFoundError(f"no checked point beside {_journal(journal)}")
+    return pd.DataFrame(rows).sort_values("misfit", kind="stable").reset_index(drop=True)
+
+
 def identified(path: Path | None = None) -> dict:
     """The identified cell's record (:func:`write_identified`), read from :data:`IDENTIFIED`."""
     import json
@@ -457,7 +480,8 @@ def identified_table(record: dict, reference: dict | None = None) -> pd.DataFram
 
 def information_pivot(table: pd.DataFrame) -> pd.DataFrame:
     """:func:`information`'s table for reading: one row per peg, target and set of torques,
-    the classifier's accuracy per cell beside chance."""
+    the classifier's accuracy per cell beside chance (the highest among the cells: each cell
+    walks its own random trials)."""
     wide = table.pivot_table(index=["peg", "target", "torques"], columns="cell",
                              values="accuracy", sort=False)
     chance = table.groupby(["peg", "target", "torques"], sort=False)["chance"].max()
@@ -569,9 +593,10 @@ def _miss(t: Target, v: float) -> float:
         return math.inf
     if _met(t, v):
         return 0.0
+    # a missed target misses by more than nothing, even at its value exactly
     if t.kind == "above":
-        return (t.value - v) / t.tolerance
-    return (abs(v - t.value) - t.tolerance) / t.tolerance
+        return max((t.value - v) / t.tolerance, 1e-6)
+    return max((abs(v - t.value) - t.tolerance) / t.tolerance, 1e-6)
 
 
 def tradeoff(table: pd.DataFrame) -> pd.DataFrame:

@@ -49,7 +49,12 @@ class SimulationUnstable(RuntimeError):
 class ControlParams:
     """Thresholds, set points and durations of the task primitives.
 
-    Values printed in Sect. 5.3 are marked (thesis); the others are this model's choices.
+    Values printed in Sect. 5.3 are marked (thesis); those marked (identified) are the
+    calibration study's chosen point (``data/calibration/identified.json``,
+    :mod:`replica.experiments.ch5_calibration`), fitted to the thesis's measurements of the
+    real cell without learning; the others are this model's choices. The values chosen by hand
+    before the identification are the "rigid grasp" cell's
+    (:data:`replica.tasks.zebra.CELL_VARIANTS`).
     """
 
     contact_gained: float = -0.10 * KGF   # Fz below this: contact (thesis)
@@ -58,12 +63,12 @@ class ControlParams:
     sense_cycles: int = 55                # (thesis)
     action_cycles: int = 70               # (thesis)
     pause_cycles: int = 45                # (thesis)
-    step_length: float = 0.001            # m per compliant translation step
-    # degrees per compliant rotation step: the thesis's 3 angle segments over +-14 degrees
-    # have edges at +-4.67, which two steps should cross (>= 2.34), and the lattice of yaws a
-    # trial can reach, e0 + k * step, must come within the +-2 degree capture window of
-    # every start e0 (<= 4)
-    step_angle_deg: float = 3.0
+    step_length: float = 0.00143         # m per compliant translation step (identified)
+    # degrees per compliant rotation step (identified; the thesis prints none). By hand it was
+    # 3: the thesis's 3 angle segments over +-14 degrees have edges at +-4.67, which two steps
+    # should cross (>= 2.34), and the lattice of yaws a trial can reach, e0 + k * step, must
+    # come within the +-2 degree capture window of every start e0 (<= 4)
+    step_angle_deg: float = 1.92
     guarded_speed: float = 0.005          # m/s
     standoff: float = 0.002               # the nominal goal lies this far above the surface (m)
     insertion_depth: float = 0.010        # the hole is found after this free fall (thesis)
@@ -73,13 +78,13 @@ class ControlParams:
     explore_half_width: float = 0.005
     explore_half_angle_deg: float = 14.0  # the +-14 degree exploration range (thesis)
     force_gain: float = 1e-3              # m/s per N of normal force error
-    # Damping control (Fig. 5.11): "low" gains on the tangential axes, chosen as the largest
-    # that let sliding friction hold a 0.5 s step back by no more than 0.1 mm (a tenth of a
-    # translation step): 0.1 mm / (0.35 * 1.47 N * 0.5 s) = 3.9e-4 m/s per N; about the hole
-    # axis by no more than 0.1 degree: 0.1 degree / (the square face's friction torque
-    # 5.7e-3 N m * 0.5 s) = 0.6 rad/s per N m.
-    tangential_gain: float = 4e-4         # m/s per N of tangential force
-    rotational_gain: float = 0.6          # rad/s per N m of torque about the tool axis
+    # Damping control (Fig. 5.11): "low" gains on the tangential axes and about the hole axis
+    # (identified). By hand they were the largest that let sliding friction hold a 0.5 s step
+    # back by no more than 0.1 mm (a tenth of a translation step): 0.1 mm / (0.35 * 1.47 N *
+    # 0.5 s) = 3.9e-4 m/s per N; and a turn by no more than 0.1 degree: 0.1 degree / (the
+    # square face's friction torque 5.7e-3 N m * 0.5 s) = 0.6 rad/s per N m.
+    tangential_gain: float = 0.000558     # m/s per N of tangential force (identified)
+    rotational_gain: float = 0.272        # rad/s per N m about the tool axis (identified)
     settle_cycles: int = 60               # cycles to settle and record the weight at reset
     rest_skip: bool = True                # while sensing at rest, hold the physics still
     rest_speed: float = 2e-5              # m/s: the tool counts as at rest below this speed

@@ -16,7 +16,7 @@ face normal). Meshes cannot make a hole: MuJoCo collides with their convex
 hull.
 
 The holes are chamferless (Sect. 5.3); the pegs' bottom edges are broken by a 45-degree
-chamfer of ``Scene.edge_break`` (0.5 mm, an estimate for wooden pegs).
+chamfer of ``Scene.edge_break`` (0.99 mm in the identified cell, 0.5 mm by hand).
 """
 
 from __future__ import annotations
@@ -121,6 +121,12 @@ def peg_outline(shape: str, size: float, samples: int = 96) -> np.ndarray:
 class Scene:
     """Every parameter of one cell.
 
+    The defaults are the identified cell: the values marked (identified) are the calibration
+    study's chosen point (``data/calibration/identified.json``), fitted to the thesis's
+    measurements of the real cell that involve no learning
+    (:mod:`replica.experiments.ch5_calibration`); ``cell_variant("rigid grasp")`` gives the
+    values chosen by hand before it.
+
     Parameters
     ----------
     peg : {"cylinder", "square", "triangle"}
@@ -137,7 +143,8 @@ class Scene:
     surface_z : float
         Height of the platform's top surface above the robot base (m).
     friction : float
-        Sliding friction of wood on resin (estimate; 0.25-0.5 is the usual range).
+        Sliding friction of wood on resin (identified, 0.261; by hand 0.35; the range
+        the study searched, 0.15-0.6, is in ``assets/UNKNOWNS.md``).
     timestep : float
         Physics step (s); the 140 Hz control cycle must be a whole number of steps. 1/280 s
         (two steps a cycle, with the contact time constant at two steps) runs 1.7-1.9 times
@@ -147,8 +154,9 @@ class Scene:
         Control and sampling frequency (Sect. 5.3: 140 Hz).
     contact_timeconst : float or None
         MuJoCo ``solref`` time constant of the peg-platform contacts (s); at least two
-        timesteps (MuJoCo itself raises a shorter one to two steps). None: two timesteps, and
-        at least 5 ms (1/140 s at the default timestep).
+        timesteps (MuJoCo itself raises a shorter one to two steps). Identified: 7.34 ms.
+        None: two timesteps, and at least 5 ms (the rigid grasp's 5 ms at the default
+        timestep).
     multiccd : bool or None
         Several contact points per convex pair (MuJoCo's multi-CCD). None: on for the square
         and the triangle, off for the cylinder, whose flat face meets many rim boxes at once
@@ -161,19 +169,21 @@ class Scene:
         (the model's README, "Speed"), so it is off by default.
     grasp_stiffness : float
         Rotational stiffness of the grasp about the two axes across the peg (N m/rad): how
-        much the peg tilts in the fingers under a side load at its tip (see the model's
-        README, "Grasp").
+        much the peg tilts in the fingers under a side load at its tip (identified, 13.8; by
+        hand 50; see the model's README, "Grasp").
     grasp_twist_stiffness : float or None
         Rotational stiffness of the grasp about the peg's own axis (N m/rad): a peg held
-        between two fingers turns in them under a torque about its axis. None (the default,
-        the "rigid grasp" of chapter 5's runs): the peg does not turn in the fingers.
+        between two fingers turns in them under a torque about its axis (identified, 12.8).
+        None (the "rigid grasp" of chapter 5's earlier runs): the peg does not turn in the
+        fingers.
     impratio : float
         MuJoCo's ratio of frictional to normal constraint impedance (elliptic cones): above 1
-        the soft friction creeps less below its limit (MuJoCo's default, 1, is the model's).
+        the soft friction creeps less below its limit (identified, 20.4; MuJoCo's default, 1,
+        is the rigid grasp's).
     edge_break : float
-        The 45-degree chamfer that breaks the peg's bottom edge (m; an estimate: a turned or
-        sanded wooden peg has no sharp edge, and 0.5 mm is the usual "break all edges"). The
-        holes stay chamferless (Sect. 5.3). 0 gives a sharp-edged peg.
+        The 45-degree chamfer that breaks the peg's bottom edge (m; identified, 0.99 mm: a
+        turned or sanded wooden peg has no sharp edge; by hand 0.5 mm, the usual "break all
+        edges"). The holes stay chamferless (Sect. 5.3). 0 gives a sharp-edged peg.
     """
 
     peg: str = "cylinder"
@@ -183,16 +193,16 @@ class Scene:
     hole_yaw_deg: float = 0.0
     hole_depth: float = 0.015
     surface_z: float = 0.06
-    friction: float = 0.35
+    friction: float = 0.261
     timestep: float = 1.0 / 560.0
     control_hz: float = 140.0
-    contact_timeconst: float | None = None
+    contact_timeconst: float | None = 0.00734
     multiccd: bool | None = None
     native_ccd: bool = False
-    edge_break: float = 0.0005
-    grasp_stiffness: float = 50.0
-    grasp_twist_stiffness: float | None = None
-    impratio: float = 1.0
+    edge_break: float = 0.000991
+    grasp_stiffness: float = 13.8
+    grasp_twist_stiffness: float | None = 12.8
+    impratio: float = 20.4
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
