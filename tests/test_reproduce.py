@@ -116,3 +116,8 @@ def test_the_scheduler_address_reaches_the_notebooks_kernel(project, monkeypatch
     assert json.loads((froot / "RUN.json").read_text())["ch08_demo"]["scheduler"] == \
         "tcp://node01:8786"
     assert "REPLICA_SCHEDULER" not in os.environ
+
+
+def test_notebook_kernels_are_asked_for_transport_encryption():
+    from replica.book.reproduce import _encrypted_kernel_manager
+    assert _encrypted_kernel_manager()().transport_encryption == "auto"

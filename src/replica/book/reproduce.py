@@ -87,7 +87,8 @@ def run_notebook(source: Path, mode: str, seed: int = 0, root: Path | None = Non
     try:
         papermill.execute_notebook(str(src_ipynb), str(staged_nb), parameters={"mode": mode,
                                    "seed": seed}, cwd=str(root), kernel_name="python3",
-                                   progress_bar={"desc": source.stem, "unit": "cell"})
+                                   progress_bar={"desc": source.stem, "unit": "cell"},
+                                   kernel_manager_class=_encrypted_kernel_manager())
     except BaseException as exc:
         raise RuntimeError(f"{source.name} failed in mode {mode}; the previous results and "
                            f"executed notebook are untouched, this run's partial output is in "
@@ -104,6 +105,21 @@ def run_notebook(source: Path, mode: str, seed: int = 0, root: Path | None = Non
     os.replace(staged_nb, out)
     shutil.rmtree(stage, ignore_errors=True)
     return out
+
+
+def _encrypted_kernel_manager():
+    """A Jupyter kernel manager that asks the kernel for CurveZMQ encryption where it offers
+    it (ipykernel 7.4 does): the kernel then starts without warning that it runs over TCP
+    without encryption."""
+    from jupyter_client import KernelManager
+    from traitlets import default
+
+    class EncryptedKernelManager(KernelManager):
+        @default("transport_encryption")
+        def _default_transport_encryption(self):
+            return "auto"
+
+    return EncryptedKernelManager
 
 
 def keep_notebook(executed: Path, target: Path) -> Path:
