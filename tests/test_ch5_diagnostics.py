@@ -224,8 +224,12 @@ def test_oracle_policy_inserts_the_square(square_env):
 
 def test_the_angle_segment_moves_and_the_oracle_state_tells_the_action(square_env):
     """Catches an aliased angle feature: with random actions the rotation estimate leaves the
-    middle segment, and the Markov control state takes more than one value per trial."""
-    s = D.sensing_samples(square_env, 3, seed=2)
+    middle segment (with the rigid grasp's 3-degree steps; the identified cell's 1.92-degree
+    steps need three net turns to cross an edge at 4.67 degrees, so short random trials
+    seldom do), and the Markov control state takes more than one value per trial."""
+    from replica.tasks.zebra import PegInHoleEnv, cell_variant
+    rigid = PegInHoleEnv(*cell_variant("rigid grasp", peg="square"), timeout=30.0)
+    s = D.sensing_samples(rigid, 3, seed=2)
     occ = D.angle_segment_occupancy(s)
     assert occ[1] < 0.97, occ
     oracle = D.OracleState(square_env)
@@ -252,8 +256,13 @@ def test_sensing_memory_a_reading_after_a_step_is_the_reading_at_rest():
     those read at the same pose with no motion before (the damping relieves the step's
     preload): the reading tells where the peg is, not which way it last moved. With the
     preload held (the physics stilled while a tangential load remained) the median was about
-    7e-3 N m at this pose, the size of the signal."""
-    m = D.sensing_memory("square", offsets_mm=(2.0,), directions_deg=(90.0,))
+    7e-3 N m at this pose, the size of the signal. That is the rigid grasp's controller; the
+    identified cell's grasp, which tilts and turns in the fingers and holds its friction more
+    firmly, keeps about 1e-2 N m of the step (the second half)."""
+    from replica.tasks.zebra import CELL_VARIANTS, ControlParams
+    scene, control = CELL_VARIANTS["rigid grasp"]
+    m = D.sensing_memory("square", offsets_mm=(2.0,), directions_deg=(90.0,), scene_kw=scene,
+                         control=ControlParams(**control))
     assert set(m.action) == set(range(8)), m
     assert {"memory", "Mx_after", "Mx_static", "Ft_after", "Ft_static"} <= set(m.columns)
     np.testing.assert_allclose(m.memory, np.hypot(m.Mx_after - m.Mx_static,
@@ -261,6 +270,8 @@ def test_sensing_memory_a_reading_after_a_step_is_the_reading_at_rest():
     assert m.memory.median() < 0.005, m.memory.describe()
     static = np.hypot(m.Mx_static, m.My_static)
     assert static.median() > 3 * m.memory.median()
+    identified = D.sensing_memory("square", offsets_mm=(2.0,), directions_deg=(90.0,))
+    assert 0.005 < identified.memory.median() < 0.02, identified.memory.describe()
 
 
 class _UnitOfMz:
