@@ -68,6 +68,17 @@ CASES = [
      "QParams.n_trials must be an int, got bool True"),
     ("qparams gamma nan", lambda: qlearning.QParams(gamma=NAN), ValueError,
      "QParams.gamma must be a finite number, got nan"),
+    ("lvq n_epochs nan", lambda: _lvq(n_epochs=NAN), ValueError,
+     "n_epochs must be a finite number, got nan"),
+    ("lvq alpha str", lambda: _lvq(alpha="0.1"), TypeError, "alpha must be a number, got str"),
+    ("grid move float action", lambda: _grid_move(1.5), TypeError,
+     "action must be an int in 0..7, got float 1.5"),
+    ("grid window too large", lambda: _grid_window(10), ValueError,
+     r"a window of 10 inputs gives 2.53e\+17 states .* the largest window within that is 4"),
+    ("mappings json syntax", lambda: _mappings_file('{"mappings": {,}}'), ValueError,
+     r"line 1, column 15: not valid JSON"),
+    ("mappings json shape", lambda: _mappings_file('{"maps": {}}'), ValueError,
+     r"expected \{'mappings'"),
     ("sensor noise nan", lambda: _force_sensor(noise_lsb=NAN), ValueError,
      "ForceSensor.noise_lsb must be a finite number, got nan"),
     ("sensor bits float", lambda: _force_sensor(bits=10.0), TypeError,
@@ -487,13 +498,13 @@ CASES += [
      ValueError, "unknown state 'q1'; expected one of \\('p1', 'p"),
     ('lvq alpha',
      lambda: LVQ1Classifier(alpha=2).fit(X, y),
-     ValueError, 'alpha must be a number in \\(0, 1\\], got 2'),
+     ValueError, 'alpha must lie in \\(0, 1\\], got 2'),
     ('lvq knn',
      lambda: LVQ1Classifier(knn=-1).fit(X, y),
      ValueError, 'knn must be a non\\-negative int, got \\-1'),
     ('lvq epochs',
      lambda: LVQ1Classifier(n_epochs=0).fit(X, y),
-     ValueError, 'n_epochs must be a positive number, got 0'),
+     ValueError, 'n_epochs must lie in \\(0, inf\\), got 0'),
     ('msom labeling',
      lambda: MultiSOMClassifier(2, 2, labeling="both").fit(X, y),
      ValueError, "labeling must be one of \\('joint', 'separate'\\)"),
@@ -639,3 +650,30 @@ def test_bad_input_gives_a_clear_error(call, exc, phrase):
 def _force_sensor(**kw):
     from replica.tasks.zebra import ForceSensor
     return ForceSensor(**kw)
+
+
+def _lvq(**kw):
+    import numpy as np
+
+    from replica.learning import LVQ1Classifier
+    rng = np.random.default_rng(0)
+    return LVQ1Classifier(**kw).fit(rng.random((20, 2)), np.arange(20) % 2)
+
+
+def _grid_move(action):
+    from replica.tasks import gridworld
+    return gridworld.move(gridworld.load_mappings()["mapping1"], 0, 0, action)
+
+
+def _grid_window(window):
+    from replica.tasks import grid_learning, gridworld
+    return grid_learning.run_trials(gridworld.load_mappings()["mapping1"], window=window)
+
+
+def _mappings_file(text):
+    import tempfile
+
+    from replica.tasks import gridworld
+    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+        f.write(text)
+    return gridworld.load_mappings(f.name)

@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
-from numbers import Integral, Real
+from numbers import Integral
 
 import numpy as np
 from numba import njit
@@ -48,7 +48,7 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from replica._validation import check_classifier_fit, check_random_state
+from replica._validation import check_classifier_fit, check_number, check_random_state
 from replica.learning._som_kernels import _winner
 
 __all__ = ["LVQ1Classifier", "backprop_classifier"]
@@ -202,12 +202,11 @@ class LVQ1Classifier(ClassifierMixin, BaseEstimator):
 
     # ------------------------------------------------------------------ parameters
     def _validate(self):
-        if not isinstance(self.alpha, Real) or not 0 < self.alpha <= 1:
-            raise ValueError(f"alpha must be a number in (0, 1], got {self.alpha!r}")
+        check_number(self.alpha, "alpha", low=0, high=1, low_open=True)
         if self.n_steps is not None and (not _is_int(self.n_steps) or self.n_steps < 1):
             raise ValueError(f"n_steps must be a positive int or None, got {self.n_steps!r}")
-        if self.n_steps is None and (not isinstance(self.n_epochs, Real) or self.n_epochs <= 0):
-            raise ValueError(f"n_epochs must be a positive number, got {self.n_epochs!r}")
+        if self.n_steps is None:
+            check_number(self.n_epochs, "n_epochs", low=0, low_open=True)
         if self.allocation not in ("even", "proportional"):
             raise ValueError(
                 f"allocation must be 'even' or 'proportional', got {self.allocation!r}")

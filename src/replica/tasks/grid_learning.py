@@ -143,15 +143,29 @@ class TrialResult:
         return float(g[g > 0].mean()) if (g > 0).any() else 0.0
 
 
+def _largest_window(base: int) -> int:
+    k = 1
+    while base ** (k + 1) * N_ACTIONS * 8 <= 2**34:
+        k += 1
+    return k
+
+
 def _tracker(mapping, table, initial, window):
     n_in = (N_ACTIONS + 1) * mapping.n_symbols
     if window:
         if table is not None:
             raise ValueError("give either a transition table or a window, not both")
-        if not (isinstance(window, int) and window >= 1):
+        if isinstance(window, bool) or not (isinstance(window, int) and window >= 1):
             raise ValueError(f"window must be a positive int, got {window!r}")
         base = n_in + 1
         n_states = base**window
+        # the Q table holds n_states x 8 float64 values: refuse what no memory holds
+        if n_states * N_ACTIONS * 8 > 2**34:
+            raise ValueError(f"a window of {window} inputs gives {n_states:.3g} states "
+                             f"({base} inputs a step, {base}**{window}), a Q table of "
+                             f"{n_states * N_ACTIONS * 8 / 2**30:.3g} GiB: too large (at "
+                             f"most 16 GiB); the largest window within that is "
+                             f"{_largest_window(base)}")
         return np.zeros((1, 1), np.int32), 0, n_states, n_states, base
     if table is None:
         table, initial = current_symbol_table(mapping.n_symbols)

@@ -131,9 +131,17 @@ def load_mappings(path: str | os.PathLike | None = None) -> dict[str, SensorMapp
         from replica._project import project_root
 
         path = project_root() / "data" / "gridworld_mappings.json"
-    spec = json.loads(Path(path).read_text())
-    return {name: SensorMapping.from_rows(name, m["rows"], m["alphabet"])
-            for name, m in spec["mappings"].items()}
+    try:
+        spec = json.loads(Path(path).read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: line {exc.lineno}, column {exc.colno}: not valid JSON "
+                         f"({exc.msg})") from None
+    try:
+        return {name: SensorMapping.from_rows(name, m["rows"], m["alphabet"])
+                for name, m in spec["mappings"].items()}
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"{path}: expected {{'mappings': {{name: {{'rows': [...], "
+                         f"'alphabet': ...}}}}}}, missing or malformed: {exc}") from None
 
 
 @njit(cache=True, nogil=True)
@@ -147,6 +155,9 @@ def _move(x, y, action, size):
 
 def move(mapping: SensorMapping, x: int, y: int, action: int) -> tuple[int, int]:
     """The cell reached from ``(x, y)`` by ``action`` (0-7); off the grid the agent stays."""
+    if isinstance(action, bool) or not isinstance(action, int | np.integer):
+        raise TypeError(f"action must be an int in 0..7, got {type(action).__name__} "
+                        f"{action!r}")
     if not 0 <= action < 8:
         raise ValueError(f"action must be in 0..7, got {action}")
     for name, v in (("x", x), ("y", y)):
