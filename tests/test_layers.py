@@ -231,3 +231,63 @@ def test_the_circle_check_finds_a_circle_through_a_package(tmp_path):
     assert import_circles(tmp_path) == [["replica.p", "replica.p.a", "replica.p.b"]]
     (pkg / "b.py").write_text("def g():\n    return 1\n")
     assert import_circles(tmp_path) == []
+
+
+def private_crossings(root: Path) -> set[tuple[str, str, str]]:
+    """Every ``from replica.x import _name`` where ``replica.x`` lies in another subpackage
+    than the importer's: ``(importer, module, name)``."""
+    mods = {_module_name(p, root)[0]: p for p in sorted((root / "replica").rglob("*.py"))}
+
+    def package(m):
+        return m if mods[m].name == "__init__.py" else m.rsplit(".", 1)[0]
+
+    out = set()
+    for m, p in mods.items():
+        for node in ast.walk(ast.parse(p.read_text(), filename=str(p))):
+            if not (isinstance(node, ast.ImportFrom) and node.module and not node.level
+                    and node.module.startswith("replica")):
+                continue
+            src = node.module
+            while src not in mods and "." in src:
+                src = src.rsplit(".", 1)[0]
+            if src not in mods:
+                continue
+            for a in node.names:
+                if (a.name.startswith("_") and not a.name.startswith("__")
+                        and package(src) != package(m)):
+                    out.add((m, node.module, a.name))
+    return out
+
+
+#: the underscore names that still cross a subpackage: chapter 5's and 6's experiments (the
+#: circle above) and names of the cache-keyed cell, agent and learner, whose renaming would
+#: change the cache keys of chapter 5's runs. The list may only shrink.
+KNOWN_CROSSINGS = {
+    ("replica.experiments.ch5_cell", "replica.tasks.zebra.kinematics", "_forward"),
+    ("replica.experiments.ch5_diagnostics.runs", "replica.experiments.ch5", "_env"),
+    ("replica.experiments.ch5_diagnostics.runs", "replica.experiments.ch5", "_tag"),
+    ("replica.experiments.ch5_diagnostics.runs", "replica.experiments.ch5", "_key"),
+    ("replica.experiments.ch5_diagnostics.runs", "replica.experiments.ch5", "_som_scaling"),
+    ("replica.experiments.ch5_diagnostics.runs", "replica.experiments.ch5", "_named_code_key"),
+    ("replica.experiments.ch5_diagnostics.sensing", "replica.experiments.ch5", "_key"),
+    ("replica.experiments.ch5_diagnostics.sensing", "replica.tasks.zebra.scene",
+     "_polygon_edges"),
+    ("replica.experiments.ch6", "replica.agent.runner", "_checkpoint_files"),
+    ("replica.experiments.ch6", "replica.experiments.ch5_diagnostics", "_computation_key"),
+    ("replica.tasks.grid_learning", "replica.learning.qlearning", "_choose"),
+}
+
+
+def test_no_new_underscore_name_crosses_a_subpackage():
+    assert private_crossings(SRC) <= KNOWN_CROSSINGS, private_crossings(SRC) - KNOWN_CROSSINGS
+
+
+def test_the_crossing_check_finds_an_underscore_import(tmp_path):
+    for pkg in ("a", "b"):
+        (tmp_path / "replica" / pkg).mkdir(parents=True)
+        (tmp_path / "replica" / pkg / "__init__.py").write_text("")
+    (tmp_path / "replica" / "__init__.py").write_text("")
+    (tmp_path / "replica" / "a" / "m.py").write_text("def _f():\n    return 1\n")
+    (tmp_path / "replica" / "a" / "n.py").write_text("from replica.a.m import _f\n")
+    (tmp_path / "replica" / "b" / "k.py").write_text("from replica.a.m import _f\n")
+    assert private_crossings(tmp_path) == {("replica.b.k", "replica.a.m", "_f")}

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def _hexagons(ax, som, facecolors, edgecolor="0.6", lw=0.3):
+def lattice_cells(ax, som, facecolors, edgecolor="0.6", lw=0.3):
     """Draw every unit as a cell of the lattice (pointy-top hexagons, or squares), row 0 on top;
     returns the drawn unit positions."""
     from matplotlib.collections import PatchCollection

@@ -29,9 +29,9 @@ from replica.tasks.peg2d import (
     FIG_4_1_SEQUENCE,
     STATES,
     PegHole,
-    _check_count,
-    _check_states,
-    _check_task,
+    check_count,
+    check_states,
+    check_task,
     configuration,
     peg_corners,
     sensor_point,
@@ -301,8 +301,8 @@ def draw_states(task: PegHole, states, thetas=None, positions=None, *, ncols: in
     ``positions`` per panel (None: defaults). Returns the Figure."""
     import matplotlib.pyplot as plt
 
-    names = _check_states(states)
-    ncols = _check_count(ncols, "ncols")
+    names = check_states(states)
+    ncols = check_count(ncols, "ncols")
     k = len(names)
     thetas = [None] * k if thetas is None else list(thetas)
     positions = [None] * k if positions is None else list(positions)
@@ -328,7 +328,7 @@ def figure_4_1(task: PegHole | None = None, sequence=FIG_4_1_SEQUENCE):
     """Fig. 4.1: a sequence of contacts during an insertion (default p4 -> p2 -> p3 -> p5 ->
     p6, :data:`FIG_4_1_SEQUENCE`), with the reaction forces on the peg."""
     task = PegHole() if task is None else task
-    _check_task(task)
+    check_task(task)
     states = [s for s, _, _ in sequence]
     thetas = [np.deg2rad(t) if t is not None else None for _, t, _ in sequence]
     positions = [p for _, _, p in sequence]
@@ -342,7 +342,7 @@ def figure_4_1(task: PegHole | None = None, sequence=FIG_4_1_SEQUENCE):
 def figure_4_2(task: PegHole | None = None):
     """Fig. 4.2: the six contact states p1-p6 (2 x 3), each at the middle of its tilt range."""
     task = PegHole() if task is None else task
-    _check_task(task)
+    check_task(task)
     return draw_states(task, STATES, ncols=3,
                        suptitle=f"Contact states of the 2-D peg (clearance "
                                 f"{100 * task.clearance:g}%, h = {task.height_ratio:g} w)")

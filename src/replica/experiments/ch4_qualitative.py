@@ -19,13 +19,13 @@ from replica.tasks.qualitative.model import (
     REGIONS,
     Pose,
     QualitativeTask,
-    _check_pose,
-    _check_task,
-    _trig,
-    _values,
+    check_pose,
+    check_task,
     contact_pose,
     corners,
+    cos_sin_tan,
     parse_state,
+    region_values,
     state,
 )
 from replica.tasks.qualitative.sensor import (
@@ -33,10 +33,10 @@ from replica.tasks.qualitative.sensor import (
     N_CONTACTS,
     PERCEPTION_STATES,
     ForceSensor,
-    _axes,
-    _check_magnitudes,
-    _check_sensor,
-    _check_state,
+    check_magnitudes,
+    check_sensor,
+    check_state,
+    peg_axes,
     wrench,
 )
 
@@ -112,15 +112,15 @@ _REGION_COLOURS = {"S0": "#fde0c5", "S1": "#fbb4ae", "S2": "#b3cde3", "S3": "#cc
 def region_map(task: QualitativeTask, X, Y, alpha: float) -> np.ndarray:
     """The region index (into :data:`REGIONS`) of ``LL = (X, Y)`` at tilt ``alpha``, -1 where
     the peg would penetrate the material (arrays of any matching shape; Fig. 4.33)."""
-    _check_task(task)
+    check_task(task)
     X, Y = np.broadcast_arrays(np.asarray(X, float), np.asarray(Y, float))
     if not (np.all(np.isfinite(X)) and np.all(np.isfinite(Y))):
         raise ValueError("X and Y must be finite")
     if not (isinstance(alpha, int | float | np.floating) and math.isfinite(alpha)):
         raise ValueError(f"alpha must be a finite number (radians), got {alpha!r}")
-    ca, sa, ta = _trig(alpha)
+    ca, sa, ta = cos_sin_tan(alpha)
     hw = 0.5 * task.Wh
-    r0, r1, r2, r3, r4, r5, r6 = _values(task, X, Y, ca, ta)
+    r0, r1, r2, r3, r4, r5, r6 = region_values(task, X, Y, ca, ta)
     left = np.where(Y + task.Hp * ca >= 0, r2 >= 0, X - task.Hp * sa >= -hw)
     right = np.where(Y + task.Wp * sa >= 0, r1 >= 0, r3 >= 0)
     allowed = (Y >= 0) | (left & right)
@@ -151,10 +151,10 @@ def figure_4_31(task: QualitativeTask = DEFAULT_TASK, pose=None):
     reference point ``(x_p, y_p)``."""
     import matplotlib.pyplot as plt
 
-    _check_task(task)
+    check_task(task)
     hw = 0.5 * task.Wh
     pose = Pose(-hw - 0.6 * task.Wp, 0.35 * task.Wp, math.radians(20)) if pose is None \
-        else _check_pose(pose)
+        else check_pose(pose)
     fig, ax = plt.subplots(figsize=(7, 6))
     xlim = (-hw - 1.6 * task.Wp, hw + 1.2 * task.Wp)
     ylim = (-1.2 * task.Wp, pose.y + task.Hp + 0.5)
@@ -210,7 +210,7 @@ _LABEL_AT = {"r0": 0.88, "r1": 0.95, "r2": 0.08, "r3": 0.75, "r4": 0.93, "r5": 0
 
 def _constraint_lines(ax, task, alpha, xlim, ylim, which=CONSTRAINTS, fontsize=8):
     """Draw the zero lines of the constraints in the (x, y) plane of LL at tilt alpha."""
-    ca, sa, ta = _trig(alpha)
+    ca, sa, ta = cos_sin_tan(alpha)
     hw = 0.5 * task.Wh
     xs = np.array(xlim, float)
     ys = np.array(ylim, float)
@@ -242,7 +242,7 @@ def figure_4_32(task: QualitativeTask = DEFAULT_TASK, alphas=None):
     goal; it can jam, [S6,c2,c3]; it can wedge, [S5,c1,c2])."""
     import matplotlib.pyplot as plt
 
-    _check_task(task)
+    check_task(task)
     alphas = tuple(np.radians([2.0, 12.0, 35.0])) if alphas is None else tuple(alphas)
     if len(alphas) != 3:
         raise ValueError(f"alphas must hold three tilts, got {len(alphas)}")
@@ -321,7 +321,7 @@ def figure_4_33(task: QualitativeTask = DEFAULT_TASK, alpha: float | None = None
     of the hole (both with unequal axis scales)."""
     import matplotlib.pyplot as plt
 
-    _check_task(task)
+    check_task(task)
     alpha = 0.6 * (task.Wh - task.Wp) / task.Hp if alpha is None else float(alpha)
     if not 0 < alpha < math.pi / 2:
         raise ValueError(f"alpha must lie in ]0, pi/2[, got {alpha!r}")
@@ -402,7 +402,7 @@ def figure_4_36(task: QualitativeTask, result, n_snapshots: int = 8, ncols: int 
     all panels share the same axes."""
     import matplotlib.pyplot as plt
 
-    _check_task(task)
+    check_task(task)
     poses, states = list(result.poses), list(result.states)
     if not poses or len(poses) != len(states):
         raise ValueError(f"result needs one state per pose, got {len(poses)} poses and "
@@ -462,8 +462,8 @@ def figure_4_37(sensor: ForceSensor | None = None, state: str = "P2",
     import matplotlib.pyplot as plt
 
     sensor = ForceSensor() if sensor is None else sensor
-    _check_sensor(sensor)
-    state = _check_state(state)
+    check_sensor(sensor)
+    state = check_state(state)
     if state == "P0":
         raise ValueError("figure_4_37 draws a contact state (P1-P6); P0 has no reaction")
     theta = float(np.deg2rad(theta_deg))
@@ -475,7 +475,7 @@ def figure_4_37(sensor: ForceSensor | None = None, state: str = "P2",
                            xlim=(-2.2, 2.2), ylim=(-1.6, 2.9),
                            title=f"Simulated force sensor ({state}, θ = {theta_deg:g}°)")
     BL = cfg["BL"]
-    u, v = _axes(cfg["theta"])
+    u, v = peg_axes(cfg["theta"])
     S = peg2d.sensor_point(task, cfg["theta"], BL)
     C = BL + 0.5 * task.width * u + 0.5 * task.height * v
     _arrow(ax, S, S + 0.6 * u, "k", "x", lw=1.5, xytext=(2, -10), textcoords="offset points")
@@ -486,7 +486,7 @@ def figure_4_37(sensor: ForceSensor | None = None, state: str = "P2",
         _arrow(ax, C, C + scale * sensor.weight * np.array([0.0, -1.0]), "tab:green",
                f"W = {sensor.weight:g} kgf", xytext=(4, 0), textcoords="offset points")
         ax.plot(*C, "o", color="tab:green", ms=4, zorder=6)
-    mags = _check_magnitudes(state, magnitudes)
+    mags = check_magnitudes(state, magnitudes)
     for k, (P, nrm, f) in enumerate(zip(cfg["points"], cfg["normals"], mags)):
         tail = P - scale * f * nrm
         _arrow(ax, tail, P, "crimson")
@@ -508,14 +508,14 @@ def figure_4_38(som: SOM, title: str | None = "Trained and labelled 10×10 netwo
     import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
 
-    from replica.experiments._drawing import _hexagons
+    from replica.experiments._drawing import lattice_cells
 
     if not isinstance(som, SOM):
         raise TypeError(f"som must be a SOM, got {type(som).__name__}")
     labels = som.unit_labels_
     face = [STATE_COLOURS.get(str(lab), "0.5") if lab is not None else "white" for lab in labels]
     fig, ax = plt.subplots(figsize=(5.6, 4.6))
-    pos = _hexagons(ax, som, face, edgecolor="0.3", lw=0.5)
+    pos = lattice_cells(ax, som, face, edgecolor="0.3", lw=0.5)
     for (x, y_), lab in zip(pos, labels):
         if lab is None:
             ax.plot(x, y_, ".", color="k", ms=3)

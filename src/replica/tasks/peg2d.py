@@ -188,7 +188,8 @@ class PegHole:
 
 
 # ---------------------------------------------------------------------------- checks
-def _check_task(task):
+def check_task(task):
+    """``task`` if it is a :class:`PegHole`, else a TypeError naming it."""
     if not isinstance(task, PegHole):
         raise TypeError(f"task must be a PegHole, got {type(task).__name__}")
 
@@ -199,7 +200,9 @@ def _check_state(state) -> str:
     return state
 
 
-def _check_states(states) -> list[str]:
+def check_states(states) -> list[str]:
+    """``states`` (one name or several) as a list of known contact states, else a
+    ValueError naming the unknown one."""
     if isinstance(states, str):
         states = [states]
     if not isinstance(states, Sequence) and not isinstance(states, np.ndarray):
@@ -211,7 +214,8 @@ def _check_states(states) -> list[str]:
     return [_check_state(s) for s in states]
 
 
-def _check_count(n, name) -> int:
+def check_count(n, name) -> int:
+    """``n`` as a positive int, else a ValueError naming ``name``."""
     if not isinstance(n, Integral) or isinstance(n, bool) or n < 1:
         raise ValueError(f"{name} must be a positive integer, got {n!r}")
     return int(n)
@@ -255,7 +259,7 @@ def _check_pose(theta, BL) -> tuple[float, np.ndarray]:
 def peg_corners(task: PegHole, theta, BL) -> np.ndarray:
     """Corners ``BL, BR, TR, TL`` of the peg at tilt ``theta`` (radians) with bottom-left
     corner ``BL``; shape ``(..., 4, 2)`` for ``theta`` of shape ``(...)``."""
-    _check_task(task)
+    check_task(task)
     u, v = _axes(theta)
     BL = np.asarray(BL, dtype=float)
     BR = BL + task.width * u
@@ -264,7 +268,7 @@ def peg_corners(task: PegHole, theta, BL) -> np.ndarray:
 
 def sensor_point(task: PegHole, theta, BL) -> np.ndarray:
     """The sensor ``S = BL + (w/2) u + h v``, the middle of the top edge (Sect. 4.3.1)."""
-    _check_task(task)
+    check_task(task)
     u, v = _axes(theta)
     return np.asarray(BL, dtype=float) + 0.5 * task.width * u + task.height * v
 
@@ -315,7 +319,7 @@ def tilt_range(task: PegHole, state: str, *, p1_whole_face: bool = False) -> tup
     starts at ``t* = arccos(w/W)``, p5 and p6 end there, p6 starts at :attr:`PegHole.jam_tilt`.
     A ``ValueError`` if the state is infeasible (e.g. p3 when ``t* > max_tilt``).
     """
-    _check_task(task)
+    check_task(task)
     base, mirrored = _base(_check_state(state))
     lo, hi = _base_tilt_range(task, base, p1_whole_face)
     return (-hi, -lo) if mirrored else (lo, hi)
@@ -430,9 +434,9 @@ def sample_configurations(task: PegHole, state: str, n: int, random_state=None, 
     frame; ``elements`` (n, k, 2) the (peg element, hole element) names of each contact, as
     :func:`contacts` writes them. ``k`` is 1, or 2 for p3 and p6.
     """
-    _check_task(task)
+    check_task(task)
     state = _check_state(state)
-    n = _check_count(n, "n")
+    n = check_count(n, "n")
     return _configurations(task, state, n, check_random_state(random_state), p1_whole_face)
 
 
@@ -445,7 +449,7 @@ def configuration(task: PegHole, state: str, theta: float | None = None,
     as :func:`sample_configurations`, without the leading sample axis; a ``ValueError`` if
     ``theta`` lies outside the state's range.
     """
-    _check_task(task)
+    check_task(task)
     state = _check_state(state)
     base, mirrored = _base(state)
     lo, hi = tilt_range(task, state, p1_whole_face=p1_whole_face)
@@ -533,9 +537,9 @@ def sample(task: PegHole, states, n_per_state: int, mu: float = 0.0, with_angle:
         The state of each row. Rows come state by state in the given order, not shuffled:
         the caller shuffles.
     """
-    _check_task(task)
-    names = _check_states(states)
-    n = _check_count(n_per_state, "n_per_state")
+    check_task(task)
+    names = check_states(states)
+    n = check_count(n_per_state, "n_per_state")
     mu = _check_mu(mu)
     for s in names:  # fail before drawing anything
         tilt_range(task, s, p1_whole_face=p1_whole_face)
@@ -570,7 +574,7 @@ def contacts(task: PegHole, theta: float, BL, tol: float = 1e-9) -> list[tuple[s
     edge lying along a surface shows as its two corners. Penetration is not checked here: see
     :func:`penetration_area`.
     """
-    _check_task(task)
+    check_task(task)
     theta, BL = _check_pose(theta, BL)
     C = peg_corners(task, theta, BL)
     eps = tol * max(task.width, task.height)
@@ -620,7 +624,7 @@ def _area(poly):
 
 def penetration_area(task: PegHole, theta: float, BL) -> float:
     """Area of the peg inside the material ``{y < 0, |x| > W/2}`` (0 for a valid pose)."""
-    _check_task(task)
+    check_task(task)
     theta, BL = _check_pose(theta, BL)
     C = [np.array(p) for p in peg_corners(task, theta, BL)]
     half = task.hole_width / 2

@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from replica.experiments._drawing import _hexagons
+from replica.experiments._drawing import lattice_cells
 
 __all__ = ["som_grid", "class_densities_1d", "data_and_maps_2d", "thesis_vs_replica",
            "table_3_1_errors", "sensor_mapping", "learning_curves", "map_values", "region_map",
@@ -225,7 +225,7 @@ def map_values(ax, som, values, cmap="gray", vmin=0.0, vmax=1.0, title=None, col
     ``colorbar`` (its label) a colour bar of the grey levels is drawn beside the map."""
     cm = plt.get_cmap(cmap)
     norm = plt.Normalize(vmin, vmax)
-    _hexagons(ax, som, cm(norm(np.asarray(values, float))))
+    lattice_cells(ax, som, cm(norm(np.asarray(values, float))))
     if title:
         ax.set_title(title, fontsize=9)
     if colorbar:
@@ -244,7 +244,7 @@ def region_map(ax, som, classes, regions, title=None, colors=None):
     for u in range(som.n_units):
         if k[u] == 1:
             face[u] = colors[int(np.flatnonzero(regions[:, u])[0])]
-    pos = _hexagons(ax, som, face)
+    pos = lattice_cells(ax, som, face)
     over = k > 1
     ax.plot(pos[over, 0], pos[over, 1], "o", mfc="w", mec="k", ms=4, lw=0)
     from matplotlib.patches import Patch
@@ -262,7 +262,7 @@ def umatrix_labels(ax, som, title=None):
     unlabelled units as dots (Fig. 4.13); a colour bar gives the distances."""
     u = som.umatrix().ravel()
     cm = plt.get_cmap("gray_r")
-    pos = _hexagons(ax, som, cm(plt.Normalize(u.min(), u.max())(u)))
+    pos = lattice_cells(ax, som, cm(plt.Normalize(u.min(), u.max())(u)))
     _colorbar_beside(ax, "gray_r", float(u.min()), float(u.max()),
                      "U-matrix: distance to neighbours")
     for i in range(som.n_units):
@@ -398,7 +398,7 @@ def map_partition(ax, som, classes, unit_class, dangerous=(), title=None):
     shade = {c: ((1.0, 1.0, 1.0, 1.0) if c in ("B", "E") else
                  (0.45, 0.45, 0.45, 1.0) if c in dangerous else (0.82, 0.82, 0.82, 1.0))
              for c in classes}
-    pos = _hexagons(ax, som, [shade[c] for c in lab], edgecolor="0.7")
+    pos = lattice_cells(ax, som, [shade[c] for c in lab], edgecolor="0.7")
     D = som.lattice_distances()
     i, j = np.nonzero(np.triu(np.isclose(D, 1.0)))
     for a, b in zip(i, j):

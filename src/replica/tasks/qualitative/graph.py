@@ -23,8 +23,6 @@ from replica.tasks.qualitative.model import (
     VARIABLES,
     Pose,
     QualitativeTask,
-    _check_pose,
-    _check_task,
     _check_tol,
     _contacts_of,
     _evaluate,
@@ -32,12 +30,14 @@ from replica.tasks.qualitative.model import (
     _positive,
     _region_of,
     _sign,
-    _trig,
-    _values,
+    check_pose,
+    check_task,
     contact_pose,
     contacts,
+    cos_sin_tan,
     derivatives,
     parse_state,
+    region_values,
     state,
     state_name,
 )
@@ -150,7 +150,7 @@ def _kept_real(task, x, y, a, keep, side, trig):
 
 def _continuation(task, x, y, a, keep, eps):
     """Where a compliant motion goes on after its contact ran off its edge at a corner."""
-    ca, sa, _ = _trig(a)
+    ca, sa, _ = cos_sin_tan(a)
     hw = 0.5 * task.Wh
     if keep == "c0":
         if x < 0:  # LL reached HL: the left side slides down on HL
@@ -169,8 +169,8 @@ def _continuation(task, x, y, a, keep, eps):
 
 
 def _signs(task, x, y, a, tol):
-    ca, sa, ta = _trig(a)
-    r = _values(task, x, y, ca, ta)
+    ca, sa, ta = cos_sin_tan(a)
+    r = region_values(task, x, y, ca, ta)
     active = _contacts_of(task, x, y, ca, sa, r, tol)
     s = {k: _sign(v, 0.0) for k, v in zip(CONSTRAINTS, r)}
     for c in active:
@@ -201,15 +201,15 @@ def first_transition(task: QualitativeTask, pose, motion: Motion, *, max_travel:
     ``max_travel``, the tilt leaves ``]0, pi/2[`` or the peg meets something the model has no
     contact for (``UL`` on the left wall).
     """
-    _check_task(task)
-    pose = _check_pose(pose)
+    check_task(task)
+    pose = check_pose(pose)
     if not isinstance(motion, Motion):
         raise TypeError(f"motion must be a Motion, got {type(motion).__name__}")
     tol = _check_tol(tol)
     for name, v in (("max_travel", max_travel), ("substep", substep)):
         _positive(v, name)
     x0, y0, a0 = pose
-    trig0 = _trig(a0)
+    trig0 = cos_sin_tan(a0)
     ok0, reg0, con0, _ = _evaluate(task, x0, y0, a0, tol, trig0)
     if not ok0:
         raise ValueError(f"pose {tuple(pose)} penetrates the hole")
@@ -237,7 +237,7 @@ def first_transition(task: QualitativeTask, pose, motion: Motion, *, max_travel:
         return _path(task, x0, y0, a0, motion, keep, h, ta0)
 
     def trig_at(a):
-        return trig0 if a == a0 else _trig(a)
+        return trig0 if a == a0 else cos_sin_tan(a)
 
     def real(h):
         if keep is None:
@@ -315,7 +315,7 @@ def _transition(task, src, dst, motion, before, after, corner, tol):
 def default_alphas(task: QualitativeTask = DEFAULT_TASK) -> tuple[float, ...]:
     """Tilts at which :func:`state_graph` samples: three below ``(Wh - Wp) / Hp`` (where the
     peg can reach [D]), five around ``t*`` and four up to 80 degrees."""
-    _check_task(task)
+    check_task(task)
     c = (task.Wh - task.Wp) / task.Hp
     t = task.critical_angle
     out = [0.2 * c, 0.6 * c, 0.9 * c, 0.5 * t, 0.8 * t, 0.95 * t, 1.05 * t, 1.3 * t]
@@ -329,14 +329,14 @@ def sample_poses(task: QualitativeTask, alpha: float, n_free: int = 30, n_contac
     ``n_free`` in the hole, ``n_contact`` per contact ``c0`` (either side), ``c1``, ``c2``,
     ``c3`` by construction (uniform parameters, rejecting penetrating poses; fewer where
     the contact hardly exists at ``alpha``), and the two-contact pose that exists there."""
-    _check_task(task)
+    check_task(task)
     rng = check_random_state(random_state)
     hw = 0.5 * task.Wh
     out = []
 
     def add(p):
         if _free_values(task, p.x, p.y, math.cos(p.alpha), math.sin(p.alpha),
-                        _values(task, p.x, p.y, math.cos(p.alpha), math.tan(p.alpha)),
+                        region_values(task, p.x, p.y, math.cos(p.alpha), math.tan(p.alpha)),
                         _FREE_TOL):
             out.append(p)
 
@@ -372,7 +372,7 @@ def sample_poses(task: QualitativeTask, alpha: float, n_free: int = 30, n_contac
     two = "c1,c2" if alpha >= task.critical_angle else "c2,c3"
     p = contact_pose(task, two, alpha)
     if len(_contacts_of(task, p.x, p.y, math.cos(alpha), math.sin(alpha),
-                        _values(task, p.x, p.y, math.cos(alpha), math.tan(alpha)), TOL)) == 2:
+                        region_values(task, p.x, p.y, math.cos(alpha), math.tan(alpha)), TOL)) == 2:
         add(p)
     return out
 
@@ -395,7 +395,7 @@ def state_graph(task: QualitativeTask = DEFAULT_TASK, alphas=None, *, n_free: in
     """
     import networkx as nx
 
-    _check_task(task)
+    check_task(task)
     rng = check_random_state(random_state)
     alphas = default_alphas(task) if alphas is None else tuple(float(a) for a in alphas)
     found = defaultdict(list)

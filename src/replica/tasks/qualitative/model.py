@@ -223,13 +223,16 @@ class Pose:
         return iter((self.x, self.y, self.alpha))
 
 
-def _check_task(task) -> QualitativeTask:
+def check_task(task) -> QualitativeTask:
+    """``task`` if it is a :class:`QualitativeTask`, else a TypeError naming it."""
     if not isinstance(task, QualitativeTask):
         raise TypeError(f"task must be a QualitativeTask, got {type(task).__name__}")
     return task
 
 
-def _check_pose(pose) -> Pose:
+def check_pose(pose) -> Pose:
+    """``pose`` as a :class:`Pose` (a Pose or an ``(x, y, alpha)`` triple of finite
+    numbers), else an error naming it."""
     if isinstance(pose, Pose):
         return pose
     if isinstance(pose, (tuple, list, np.ndarray)) and len(pose) == 3:
@@ -244,11 +247,12 @@ def _check_tol(tol) -> float:
 
 
 # ------------------------------------------------------------------ geometry and constraints
-def _trig(a):
+def cos_sin_tan(a):
+    """``(cos a, sin a, tan a)``."""
     return math.cos(a), math.sin(a), math.tan(a)
 
 
-def _values(task, x, y, ca, ta):
+def region_values(task, x, y, ca, ta):
     """r0..r6 (Sect. 4.5.1); ``x`` and ``y`` may be arrays (``alpha`` is one number)."""
     hw = 0.5 * task.Wh
     return (y, -x * ta + y + hw * ta, x + y * ta + hw, -x + hw - task.Wp * ca, x - hw, x + hw,
@@ -257,8 +261,8 @@ def _values(task, x, y, ca, ta):
 
 def corners(task: QualitativeTask, pose) -> np.ndarray:
     """The peg corners ``LL, LR, UR, UL`` (rows, counter-clockwise) of Fig. 4.31."""
-    _check_task(task)
-    x, y, a = _check_pose(pose)
+    check_task(task)
+    x, y, a = check_pose(pose)
     u = np.array([math.cos(a), math.sin(a)])
     v = np.array([-math.sin(a), math.cos(a)])
     LL = np.array([x, y])
@@ -267,10 +271,10 @@ def corners(task: QualitativeTask, pose) -> np.ndarray:
 
 def constraints(task: QualitativeTask, pose) -> dict:
     """The values of the constraint equations ``r0 .. r6`` at ``pose`` (Sect. 4.5.1)."""
-    _check_task(task)
-    x, y, a = _check_pose(pose)
-    ca, _, ta = _trig(a)
-    return dict(zip(CONSTRAINTS, (float(r) for r in _values(task, x, y, ca, ta))))
+    check_task(task)
+    x, y, a = check_pose(pose)
+    ca, _, ta = cos_sin_tan(a)
+    return dict(zip(CONSTRAINTS, (float(r) for r in region_values(task, x, y, ca, ta))))
 
 
 def _free_values(task, x, y, ca, sa, r, tol):
@@ -296,17 +300,17 @@ def is_allowed(task: QualitativeTask, pose, tol: float = TOL) -> bool:
     ``HL`` (``r2 >= 0``; when ``UL`` too is below the surface, ``UL.x >= -Wh/2``) and the
     bottom side clear of ``HR`` (``r3 >= 0`` or ``r1 >= 0``), each within ``tol``.
     """
-    _check_task(task)
-    x, y, a = _check_pose(pose)
-    ca, sa, ta = _trig(a)
-    return _free_values(task, x, y, ca, sa, _values(task, x, y, ca, ta), _check_tol(tol))
+    check_task(task)
+    x, y, a = check_pose(pose)
+    ca, sa, ta = cos_sin_tan(a)
+    return _free_values(task, x, y, ca, sa, region_values(task, x, y, ca, ta), _check_tol(tol))
 
 
 def penetration_depth(task: QualitativeTask, pose) -> float:
     """How deep the peg overlaps the material: the smallest separating-axis overlap of the peg
     polygon with either material quadrant (0 when they do not overlap)."""
-    _check_task(task)
-    pose = _check_pose(pose)
+    check_task(task)
+    pose = check_pose(pose)
     P = corners(task, pose)
     ca, sa = math.cos(pose.alpha), math.sin(pose.alpha)
     hw = 0.5 * task.Wh
@@ -388,8 +392,8 @@ def parse_state(name: str) -> tuple[str, tuple[str, ...]]:
 
 def _evaluate(task, x, y, a, tol, trig=None):
     """(free, region, contacts, r) of a pose, all scalar; region/contacts None when not free."""
-    ca, sa, ta = trig if trig is not None else _trig(a)
-    r = _values(task, x, y, ca, ta)
+    ca, sa, ta = trig if trig is not None else cos_sin_tan(a)
+    r = region_values(task, x, y, ca, ta)
     if not _free_values(task, x, y, ca, sa, r, _FREE_TOL):
         return False, None, None, r
     con = _contacts_of(task, x, y, ca, sa, r, tol)
@@ -397,11 +401,11 @@ def _evaluate(task, x, y, a, tol, trig=None):
 
 
 def _checked_eval(task, pose, tol):
-    _check_task(task)
-    x, y, a = _check_pose(pose)
+    check_task(task)
+    x, y, a = check_pose(pose)
     tol = _check_tol(tol)
-    ca, sa, ta = _trig(a)
-    r = _values(task, x, y, ca, ta)
+    ca, sa, ta = cos_sin_tan(a)
+    r = region_values(task, x, y, ca, ta)
     if not _free_values(task, x, y, ca, sa, r, max(tol, _FREE_TOL)):
         raise ValueError(f"pose {tuple(pose)} penetrates the hole (no state: the peg must not "
                          f"overlap the material)")
@@ -456,10 +460,10 @@ def contact_pose(task: QualitativeTask, contact: str, alpha: float, param=None) 
     ([S5,c1,c2], ``alpha >= t*``) and ``"c2,c3"`` ([S6,c2,c3]) take no parameter. Freeness is
     not checked (see :func:`is_free`).
     """
-    _check_task(task)
+    check_task(task)
     if isinstance(alpha, bool) or not isinstance(alpha, Real) or not 0 < alpha < math.pi / 2:
         raise ValueError(f"alpha must lie in ]0, pi/2[, got {alpha!r}")
-    ca, sa, ta = _trig(alpha)
+    ca, sa, ta = cos_sin_tan(alpha)
     hw = 0.5 * task.Wh
     ranges = {"c0": None, "c1": (0.0, task.Wp), "c2": (0.0, task.Hp), "c3": (0.0, math.inf)}
     if contact in ranges:
@@ -498,9 +502,9 @@ def derivatives(task: QualitativeTask, pose) -> dict:
         d/dy:     1, 1, tan a, 0, 0, 0, 1
         d/dalpha: 0, (Wh/2 - x) / cos^2 a, y / cos^2 a, Wp sin a, 0, 0, 0
     """
-    _check_task(task)
-    x, y, a = _check_pose(pose)
-    ca, sa, ta = _trig(a)
+    check_task(task)
+    x, y, a = check_pose(pose)
+    ca, sa, ta = cos_sin_tan(a)
     sec2 = 1.0 / ca ** 2
     rows = {"x": (0.0, -ta, 1.0, -1.0, 1.0, 1.0, 0.0),
             "y": (1.0, 1.0, ta, 0.0, 0.0, 0.0, 1.0),
@@ -538,7 +542,7 @@ def table_4_13(task: QualitativeTask = DEFAULT_TASK, region_: str | None = None,
     (``d r1 / d alpha`` has the sign of ``Wh/2 - x``, ``d r2 / d alpha`` that of ``y``); a
     derivative that vanishes only on a line is given its sign elsewhere.
     """
-    _check_task(task)
+    check_task(task)
     if region_ is not None and region_ not in REGIONS:
         raise ValueError(f"region_ must be None or one of {REGIONS}, got {region_!r}")
     if isinstance(n, bool) or not isinstance(n, int) or n < 3:
@@ -546,7 +550,7 @@ def table_4_13(task: QualitativeTask = DEFAULT_TASK, region_: str | None = None,
     hw = 0.5 * task.Wh
     seen = {v: {r: set() for r in CONSTRAINTS} for v in VARIABLES}
     for a in np.linspace(0.02, math.pi / 2 - 0.02, 12):
-        ca, sa, ta = _trig(a)
+        ca, sa, ta = cos_sin_tan(a)
         for x in np.linspace(-hw - 2 * task.Wp, hw + 2 * task.Wp, n):
             for y in np.linspace(-1.2 * task.goal_depth, task.Hp, n):
                 x, y = float(x), float(y)
@@ -592,14 +596,14 @@ def max_backstep(task: QualitativeTask = DEFAULT_TASK) -> float:
     arccos(Wp/Wh)``, where they equal ``Wh sin t* = sqrt(Wh^2 - Wp^2)``. A shorter back-step
     keeps ``LL`` in the hole.
     """
-    _check_task(task)
+    check_task(task)
     return math.sqrt(task.Wh ** 2 - task.Wp ** 2)
 
 
 def backstep_margin(task: QualitativeTask, alpha: float) -> float:
     """The distance along the left side from ``LL`` to ``HL`` in the two-contact state at
     ``alpha``: [S5,c1,c2] for ``alpha >= t*``, [S6,c2,c3] below (Eq. 4.4)."""
-    _check_task(task)
+    check_task(task)
     if isinstance(alpha, bool) or not isinstance(alpha, Real) or not 0 < alpha < math.pi / 2:
         raise ValueError(f"alpha must lie in ]0, pi/2[, got {alpha!r}")
     if alpha >= task.critical_angle:

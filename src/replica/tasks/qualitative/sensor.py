@@ -220,12 +220,14 @@ def perception_state(positional_state: str) -> str:
 
 
 # ---------------------------------------------------------------------------- checks
-def _check_sensor(sensor):
+def check_sensor(sensor):
+    """``sensor`` if it is a :class:`ForceSensor`, else a TypeError naming it."""
     if not isinstance(sensor, ForceSensor):
         raise TypeError(f"sensor must be a ForceSensor, got {type(sensor).__name__}")
 
 
-def _check_state(state) -> str:
+def check_state(state) -> str:
+    """``state`` as a known contact state's name, else a ValueError naming it."""
     if isinstance(state, np.str_):
         state = str(state)
     if not isinstance(state, str) or state not in PERCEPTION_STATES:
@@ -242,7 +244,7 @@ def _check_states(states) -> list[str]:
                         f"{type(states).__name__}")
     if len(states) == 0:
         raise ValueError("states is empty; give at least one of " + ", ".join(PERCEPTION_STATES))
-    return [_check_state(s) for s in states]
+    return [check_state(s) for s in states]
 
 
 def _check_count(n, name) -> int:
@@ -256,8 +258,8 @@ def tilt_range(sensor: ForceSensor, state: str) -> tuple[float, float]:
 
     P0 spans the whole range; the contact states take peg2d's ranges (module docstring).
     """
-    _check_sensor(sensor)
-    state = _check_state(state)
+    check_sensor(sensor)
+    state = check_state(state)
     if state == "P0":
         return 0.0, sensor.max_tilt
     return peg2d.tilt_range(sensor.task, CONTACT_STATES[state],
@@ -265,7 +267,8 @@ def tilt_range(sensor: ForceSensor, state: str) -> tuple[float, float]:
 
 
 # ---------------------------------------------------------------------------- forces
-def _axes(theta):
+def peg_axes(theta):
+    """The peg's axes at tilt ``theta`` (radians; an array gives one pair per value)."""
     t = np.asarray(theta, dtype=float)
     return (np.stack([np.cos(t), np.sin(t)], axis=-1),
             np.stack([-np.sin(t), np.cos(t)], axis=-1))
@@ -275,7 +278,7 @@ def _reading(sensor, theta, BL, points, normals, magnitudes) -> np.ndarray:
     """Readings ``(n, 3)`` for tilts ``(n,)``, corners ``BL (n, 2)``, contacts ``(n, k, 2)``
     and magnitudes ``(n, k)`` (``k`` may be 0)."""
     task = sensor.task
-    u, v = _axes(theta)
+    u, v = peg_axes(theta)
     centre = BL + 0.5 * task.width * u + 0.5 * task.height * v
     W = np.broadcast_to([0.0, -float(sensor.weight)], BL.shape)
     out = peg2d.sensor_wrench(task, theta, BL, centre, W)
@@ -286,7 +289,9 @@ def _reading(sensor, theta, BL, points, normals, magnitudes) -> np.ndarray:
     return out
 
 
-def _check_magnitudes(state, magnitudes) -> np.ndarray:
+def check_magnitudes(state, magnitudes) -> np.ndarray:
+    """The contact force magnitudes of ``state``: ``magnitudes`` checked (one finite,
+    non-negative value per contact of the state), or the default."""
     k = N_CONTACTS[state]
     if magnitudes is None:
         if k:
@@ -312,7 +317,7 @@ def _contacts_at(sensor, state, theta, BL, tol):
     half = task.hole_width / 2
     HL, HR = np.array([-half, 0.0]), np.array([half, 0.0])
     C = peg2d.peg_corners(task, theta, BL)
-    u, v = _axes(theta)
+    u, v = peg_axes(theta)
     up, left = np.array([0.0, 1.0]), np.array([-1.0, 0.0])
     eps = tol * max(task.width, task.height)
 
@@ -367,12 +372,12 @@ def wrench(sensor: ForceSensor, state: str, theta: float, magnitudes=None,
     -------
     ndarray, shape (3,)
     """
-    _check_sensor(sensor)
-    state = _check_state(state)
+    check_sensor(sensor)
+    state = check_state(state)
     if not _finite(theta):
         raise ValueError(f"theta must be a finite number (radians), got {theta!r}")
     theta = float(theta)
-    mags = _check_magnitudes(state, magnitudes)
+    mags = check_magnitudes(state, magnitudes)
     task = sensor.task
     flip = theta < 0
     t = abs(theta)
@@ -386,7 +391,7 @@ def wrench(sensor: ForceSensor, state: str, theta: float, magnitudes=None,
         if not np.all(np.isfinite(BL)):
             raise ValueError(f"BL must be finite, got {BL.tolist()}")
         if flip:  # the mirror of the pose: its BL is the reflection of this pose's BR
-            BL = (BL + task.width * _axes(theta)[0]) * [-1.0, 1.0]
+            BL = (BL + task.width * peg_axes(theta)[0]) * [-1.0, 1.0]
         if state == "P0":
             points = normals = np.zeros((0, 2))
         else:
@@ -412,8 +417,8 @@ def sample_configurations(sensor: ForceSensor, state: str, n: int, random_state=
     ``X`` (n, 3) the readings ``(fx, fy, m)``. P0 has ``k = 0`` and ``BL`` NaN (its pose is
     free; the weight's reading depends on the tilt alone).
     """
-    _check_sensor(sensor)
-    state = _check_state(state)
+    check_sensor(sensor)
+    state = check_state(state)
     n = _check_count(n, "n")
     return _configurations(sensor, state, n, check_random_state(random_state))
 
@@ -443,7 +448,7 @@ def sample(sensor: ForceSensor, states, n_per_state: int,
     width, not normalised, and ``y`` the state of each row. Rows come state by state in the
     given order (not shuffled).
     """
-    _check_sensor(sensor)
+    check_sensor(sensor)
     names = _check_states(states)
     n = _check_count(n_per_state, "n_per_state")
     rng = check_random_state(random_state)
