@@ -268,3 +268,20 @@ def test_a_full_site_names_the_chapters_its_run_lacks(tiny_project, capsys):
     assert "ch02" in capsys.readouterr().err
     with pytest.raises(FileNotFoundError, match=r"ch02_more"):
         site.build_site("smoke", tiny_project)
+
+
+def test_a_saved_paths_value_shows_nothing_in_a_notebook(tmp_path):
+    from IPython.core.interactiveshell import InteractiveShell
+    from IPython.utils.capture import capture_output
+
+    from replica.book.figures import SavedPath
+    shell = InteractiveShell.instance()
+    shell.user_ns["saved"] = SavedPath(tmp_path / "ch3" / "tab3.1.csv")
+    shell.user_ns["plain"] = tmp_path / "ch3" / "tab3.1.csv"
+    with capture_output() as shown:
+        shell.run_cell("saved")
+    assert str(tmp_path) not in shown.stdout and not shown.outputs
+    with capture_output() as control:
+        shell.run_cell("plain")
+    assert str(tmp_path) in control.stdout            # a plain path would be printed
+    assert isinstance(shell.user_ns["saved"], type(tmp_path))

@@ -112,6 +112,14 @@ def current() -> BookRun:
     return _current
 
 
+class SavedPath(type(Path())):
+    """The path :func:`save` wrote. A notebook shows nothing for it when it is a cell's last
+    value: the artifact is shown already, and the path is the build machine's."""
+
+    def _ipython_display_(self) -> None:
+        pass
+
+
 def save(obj, artifact_id: str, *, run: BookRun | None = None, index: bool = False,
          caption: str | None = None, show: bool = True) -> Path:
     """Write a matplotlib figure as ``<id>.png`` or a pandas DataFrame as ``<id>.csv``.
@@ -141,7 +149,7 @@ def save(obj, artifact_id: str, *, run: BookRun | None = None, index: bool = Fal
     _update_manifest(run.out / "MANIFEST.json", record["file"], record)
     if show and _in_kernel():
         _show(obj, path, artifact_id, caption, index, record["file"])
-    return path
+    return SavedPath(path)
 
 
 #: the output metadata key naming the saved file a displayed figure shows

@@ -309,6 +309,12 @@ def _expected_images(nb: dict) -> int:
 _PROGRESS = re.compile(r"\d+%\|[^|]*\|\s*\d+/\d+|it/s\]|s/it\]")
 
 
+#: run logistics a reader should not see: a local server's address (a Dask dashboard) and the
+#: cache's run log
+_LOGISTICS = (re.compile(r"127\.0\.0\.1|localhost:\d+"), re.compile(r"run_all_s\d+\.csv"),
+              re.compile(r"build/cache"))
+
+
 def check_site(site: Path, root: Path | None = None, screenshots: Path | None = None,
                mode: str = "full") -> list[dict]:
     """Open every page of a built site in headless Chromium and check it as a reader would;
@@ -369,6 +375,30 @@ def check_site(site: Path, root: Path | None = None, screenshots: Path | None = 
             m = _PROGRESS.search(text)
             if m:
                 raise SiteCheckFailed(f"{name}: progress-bar text on the page: {m.group(0)!r}")
+            for leak in _LOGISTICS:
+                m = leak.search(text)
+                if m:
+                    k = m.start()
+                    raise SiteCheckFailed(f"{name}: run logistics on the page ({m.group(0)!r}): "
+                                          f"...{text[max(0, k - 60):k + 80]!r}...")
+            shown = [s for s, _, _ in imgs if "_images/" in s or s.startswith("data:")]
+            twice = sorted({s for s in shown if shown.count(s) > 1})
+            if twice:
+                raise SiteCheckFailed(f"{name}: {len(twice)} figure(s) shown more than once: "
+                                      f"{[t[:80] for t in twice[:3]]}")
+            wide = drv.execute_script(
+                "const body = document.querySelector('div.body') || document.body;"
+                "const limit = body.getBoundingClientRect().right + 2;"
+                "function scrolls(e) {"
+                "  for (let a = e.parentElement; a && a !== body; a = a.parentElement) {"
+                "    const x = getComputedStyle(a).overflowX;"
+                "    if (x === 'auto' || x === 'scroll' || x === 'hidden') return true; }"
+                "  return false; }"
+                "return Array.from(body.querySelectorAll('img, table, pre')).filter(e =>"
+                "  e.getBoundingClientRect().right > limit && !scrolls(e)).length;")
+            if wide:
+                raise SiteCheckFailed(f"{name}: {wide} image(s), table(s) or code block(s) run "
+                                      "past the page's content column")
             for p in machine_paths:
                 if p and p in text:
                     k = text.index(p)
