@@ -244,6 +244,35 @@ def test_the_browser_check_catches_raw_tex_and_missing_figures(tiny_project):
         site.check_site(index.parent, tiny_project, mode="smoke")
 
 
+
+def test_the_browser_check_catches_logistics_repeats_and_overflow(tiny_project):
+    if not _has_browser():
+        if os.environ.get("CI") == "true":
+            pytest.fail("CI must install Debian's chromium and chromium-driver")
+        pytest.skip("no chromium here")
+    index = site.build_site("smoke", tiny_project)
+    page = index.parent / "ch01_intro.html"
+    clean = page.read_text()
+
+    import re
+    opening = re.search(r'<div class="body"[^>]*>', clean).group(0)
+
+    def check_with(html):                       # html added at the top of the page's body
+        page.write_text(clean.replace(opening, opening + html, 1))
+        site.check_site(index.parent, tiny_project, mode="smoke")
+
+    with pytest.raises(site.SiteCheckFailed, match=r"run logistics .*127\.0\.0\.1"):
+        check_with("<p>Dask dashboard at http://127.0.0.1:8787/status</p>")
+    img = next(s for s in clean.split('"') if "_images/" in s and s.endswith(".png"))
+    with pytest.raises(site.SiteCheckFailed, match=r"1 figure\(s\) shown more than once"):
+        check_with(f'<img src="{img}">')
+    with pytest.raises(site.SiteCheckFailed, match=r"run past the page.s content column"):
+        check_with('<table style="width: 5000px"><tr><td>wide</td></tr></table>')
+    # the same table inside a scrolling box is fine
+    check_with('<div style="overflow-x: auto"><table style="width: 5000px"><tr><td>w</td>'
+               '</tr></table></div>')
+
+
 def test_a_missing_run_is_an_error_that_says_which_run_to_make(tmp_path):
     (tmp_path / "book").mkdir()
     (tmp_path / "book" / "ch01_intro.py").write_text("# %%\n")
