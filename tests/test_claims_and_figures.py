@@ -292,3 +292,28 @@ def test_results_paragraph_counts_the_experiment_tier():
     assert lines[0] == ("- **Chapter 3**: 1 of 2 rerun experiments reproduced; deviating: "
                         "c3.1-b.")
     assert lines[1] == "- **Chapter 4**: 0 of 1 rerun experiments reproduced; not run: 1."
+
+
+def test_the_sensitivity_table_sets_chapter_5_on_both_cells_side_by_side():
+    import pandas as pd
+
+    from replica.book import claims
+    cols = ["id", "quantity", "thesis", "replica", "tolerance", "mode", "verdict", "tier"]
+    new = pd.DataFrame([["c5.3-sq-learned-30s", "square", "80", "40", "15", "full", "deviates",
+                         "experiment"],
+                        ["c5.3-x", "never run", "1", "", "", "", "not-run", "experiment"],
+                        ["c3.1-y", "chapter 3", "1", "1", "0", "full", "reproduced", ""]],
+                       columns=cols)
+    old = pd.DataFrame([["c5.3-sq-learned-30s", "square", "80", "3.2", "15", "full",
+                         "deviates"]], columns=cols[:-1])
+    t = claims.sensitivity_table(new, old)
+    assert list(t["claim"]) == ["c5.3-sq-learned-30s"]        # chapter 5, run on a cell
+    row = t.iloc[0]
+    assert (row["rigid grasp"], row["identified cell"], row["tier"]) == ("3.2", "40",
+                                                                         "experiment")
+    # the committed rigid-grasp ledger is chapter 5's full run
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / claims.RIGID_GRASP_LEDGER
+    ref = pd.read_csv(path, dtype=str, keep_default_na=False)
+    assert ref["id"].str.startswith("c5.").all() and set(ref["mode"]) <= {"full", ""}
+    assert len(ref) == 20

@@ -425,6 +425,55 @@ def _short(text: str) -> str:
     return text if len(text) <= LONG_VALUE else text[:LONG_VALUE - 20] + " ... (in full below)"
 
 
+#: chapter 5's claims as its full run on the rigid grasp (the cell before the
+#: identification, commit ``ea65344``) gave them
+RIGID_GRASP_LEDGER = Path("data") / "calibration" / "rigid-grasp-ledger.csv"
+
+
+def sensitivity_table(ledger: pd.DataFrame, reference: pd.DataFrame) -> pd.DataFrame:
+    """Chapter 5's claims on both cells: the thesis's value, the rigid grasp's (``reference``,
+    :data:`RIGID_GRASP_LEDGER`) and the identified cell's (``ledger``), with each verdict and
+    the claim's tier, for the claims either ledger ran."""
+    ref = reference.set_index("id")
+    rows = []
+    for r in ledger[ledger["id"].str.startswith("c5.")].itertuples(index=False):
+        old = ref.loc[r.id] if r.id in ref.index else None
+        if r.verdict == "not-run" and (old is None or old["verdict"] == "not-run"):
+            continue
+        rows.append({"claim": r.id, "quantity": r.quantity, "thesis": r.thesis,
+                     "rigid grasp": "" if old is None else old["replica"],
+                     "verdict (rigid grasp)": "" if old is None else old["verdict"],
+                     "identified cell": r.replica, "verdict (identified)": r.verdict,
+                     "tier": getattr(r, "tier", "")})
+    return pd.DataFrame(rows, columns=["claim", "quantity", "thesis", "rigid grasp",
+                                       "verdict (rigid grasp)", "identified cell",
+                                       "verdict (identified)", "tier"])
+
+
+def _sensitivity_markdown(ledger: pd.DataFrame) -> list[str]:
+    from replica._project import project_root
+    try:
+        path = project_root() / RIGID_GRASP_LEDGER
+    except FileNotFoundError:
+        return []
+    if not path.is_file():
+        return []
+    t = sensitivity_table(ledger, pd.read_csv(path, dtype=str, keep_default_na=False))
+    if t.empty:
+        return []
+    out = ["## Chapter 5 on both cells", "",
+           "Each chapter 5 claim on the identified cell (these values) and on the rigid grasp, "
+           "the cell before the identification (its full run at `ea65344`, "
+           f"`{RIGID_GRASP_LEDGER.as_posix()}`). A tier of *calibrated* marks a claim the "
+           "identification had in view; the learning claims were not.", "",
+           "| claim | quantity | thesis | rigid grasp | identified cell | tier |",
+           "|---|---|---:|---:|---:|---|"]
+    for r in t.itertuples(index=False):
+        out.append(f"| {r.claim} | {r.quantity} | {_short(r.thesis)} | "
+                   f"{_short(r[3])} ({r[4]}) | {_short(r[5])} ({r[6]}) | {r.tier} |")
+    return out + [""]
+
+
 def write_reproduction(root: str | os.PathLike, path: str | os.PathLike) -> str:
     """Write the generated ``REPRODUCTION.md`` from the ledger under ``root``; returns its text."""
     root = Path(root)
@@ -488,6 +537,7 @@ def write_reproduction(root: str | os.PathLike, path: str | os.PathLike) -> str:
             out += [f"- **{r.id}** (thesis {r.thesis}, replica {r.replica}): "
                     f"{r.note or 'no explanation recorded'}" for r in dev.itertuples()]
             out.append("")
+    out += _sensitivity_markdown(ledger)
     if controls:
         out += ["## Controls beyond the thesis", "",
                 "Measurements that bound what the replica's parts can do (not thesis claims, "
