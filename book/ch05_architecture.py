@@ -507,13 +507,14 @@ print(f"visited states: {(pm.visits > 0).sum()} of {len(pm)}")
 
 # %%
 info = diag.information_table(mode, seed)
-replica.book.figures.save(info, "ch5.3-information")
+# the long table stays in its CSV (every source and estimate); the page shows the figure and
+# one row per peg, variant and target
+replica.book.figures.save(info, "ch5.3-information", show=False)
 replica.book.figures.save(plotting.information_bars(info, "what the state tells about the correct "
                                                      "action (random trials)"),
                      "ch5.3-information")
 plt.close("all")
-info.pivot_table(index=["peg", "variant", "target"], columns="source",
-                 values=["I", "accuracy"]).round(2)
+diag.information_summary(info).round(2)
 
 # %%
 (info.groupby(["peg", "variant"])[["chance", "corr_Mz_yaw", "middle_segment",

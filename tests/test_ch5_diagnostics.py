@@ -521,3 +521,20 @@ def test_shuffled_actions_keep_each_state_s_values_and_lose_their_order():
     assert (twin.greedy() != learner.greedy()).mean() > 0.7
     assert np.array_equal(D.shuffled_actions(learner, seed=7).Q_, twin.Q_)
     assert not np.array_equal(D.shuffled_actions(learner, seed=8).Q_, twin.Q_)
+
+
+def test_the_information_summary_has_one_row_per_target_and_no_empty_column():
+    import pandas as pd
+    nan = float("nan")
+    rows = []
+    for v in ("model", "rigid grasp"):
+        for tgt in ("octant", "yaw_sign"):
+            base = dict(peg="square", variant=v, target=tgt, n=50, H=2.0, chance=0.25)
+            rows += [{**base, "source": "SOM unit", "I": 0.5, "accuracy": nan},
+                     {**base, "source": "unit x region", "I": 1.0, "accuracy": nan},
+                     {**base, "source": "raw torques", "I": nan, "accuracy": 0.6}]
+    t = D.information_summary(pd.DataFrame(rows))
+    assert list(t.columns) == ["peg", "variant", "target", "n", "chance", "I/H, SOM unit",
+                               "I/H, unit x region", "raw torques, accuracy"]
+    assert len(t) == 4 and not t.isna().any().any()
+    assert (t["I/H, unit x region"] == 0.5).all() and (t["raw torques, accuracy"] == 0.6).all()

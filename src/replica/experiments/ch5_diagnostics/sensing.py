@@ -21,7 +21,8 @@ from replica.agent import (
 __all__ = ["SAMPLE_COLUMNS", "CONTACT_FZ", "sensing_samples", "entropy_bits",
            "conditional_entropy_bits", "state_information", "unit_directions",
            "angle_segment_occupancy", "torque_map", "sensing_memory", "reading_spread",
-           "support_centroid", "uniform_pressure_torques", "spread_summary"]
+           "support_centroid", "uniform_pressure_torques", "spread_summary",
+           "information_summary"]
 
 SAMPLE_COLUMNS = ("trial", "step", "Mx", "My", "Mz", "Fz", "loc_x", "loc_y", "loc_yaw",
                   "dx", "dy", "yaw_error", "n_contacts", "success")
@@ -174,6 +175,22 @@ def state_information(samples: pd.DataFrame, perception=None, *, min_yaw_deg: fl
         rows.append({**base, "source": "raw torques", "H_given": np.nan, "I": np.nan,
                      "accuracy": acc})
     return pd.DataFrame(rows)
+
+
+def information_summary(table: pd.DataFrame) -> pd.DataFrame:
+    """A long table of :func:`state_information` rows (with ``peg`` and ``variant``
+    columns, as :func:`replica.experiments.ch5_diagnostics.information_table` gives) for
+    reading: one row per peg, variant and target, with chance, the share of the target's
+    entropy each discrete source tells (``I / H``) and the raw torques' classifier accuracy;
+    no column that a row cannot fill."""
+    keys = ["peg", "variant", "target"]
+    plug = table[table["source"] != "raw torques"].assign(share=lambda d: d["I"] / d["H"])
+    wide = plug.pivot_table(index=keys, columns="source", values="share", sort=False)
+    wide.columns = [f"I/H, {c}" for c in wide.columns]
+    raw = table[table["source"] == "raw torques"].set_index(keys)
+    out = raw[["n", "chance"]].join(wide, how="left")
+    out["raw torques, accuracy"] = raw["accuracy"]
+    return out.dropna(axis=1, how="all").reset_index()
 
 
 def unit_directions(samples: pd.DataFrame, features, in_contact: bool = True) -> pd.DataFrame:
