@@ -46,6 +46,26 @@ def _temperatures(**kw):
     return temperatures(**args)
 
 
+_X = np.random.default_rng(0).random((30, 2))
+
+
+def _som(**kw):
+    from replica.learning import SOM
+    args = {"xdim": 2, "ydim": 2, "phases": [(50, 0.1, 1)], "random_state": 0, **kw}
+    return SOM(**args).fit(_X)
+
+
+def _msom(**kw):
+    from replica.learning import MultiSOMClassifier
+    args = {"xdim": 2, "ydim": 2, "random_state": 0, **kw}
+    return MultiSOMClassifier(**args).fit(_X, np.arange(30) % 2)
+
+
+def _regions(**kw):
+    from replica.agent import LocationRegions
+    return LocationRegions(**kw)
+
+
 def _boltzmann(temperature):
     from replica.learning import boltzmann_probabilities
     return boltzmann_probabilities([0.0, 1.0], temperature)
@@ -77,6 +97,10 @@ SCALAR_ARGUMENTS = [
     ("Scene", _scene, "friction", "float", (0, 2, False, False)),
     ("Scene", _scene, "grasp_stiffness", "float", (0.1, 1000, False, False)),
     ("Scene", _scene, "impratio", "float", (1, None, False, True)),
+    ("SOM", _som, "xdim", "int", (1, None, False, True)),
+    ("SOM", _som, "ydim", "int", (1, None, False, True)),
+    ("MultiSOMClassifier", _msom, "xdim", "int", (1, None, False, True)),
+    ("LocationRegions", _regions, "n_angle_segments", "int", (1, None, False, True)),
 ]
 
 
