@@ -235,3 +235,26 @@ def test_checked_points_rank_the_remeasured_points_by_the_studys_objective(tmp_p
     assert t["misfit"].iloc[1] == pytest.approx(cal.misfit(worse))
     with pytest.raises(FileNotFoundError, match="no checked point"):
         cal.checked_points(tmp_path / "empty" / "study.journal")
+
+
+def test_the_information_of_the_checked_points_names_each_cell(tmp_path, monkeypatch):
+    import json
+
+    import pandas as pd
+    good = {t.name: t.value for t in cal.TARGETS}
+    for n in (3, 5):
+        (tmp_path / f"check-{n}.json").write_text(json.dumps({"point": n, "measurements": good}))
+    (tmp_path / "identified.json").write_text(json.dumps({"point": 5}))
+    seen = {}
+
+    def fake_information(settings, pegs, trials):
+        seen.update(settings=settings, pegs=pegs, trials=trials)
+        return pd.DataFrame({"cell": list(settings)})
+
+    monkeypatch.setattr(cal, "information", fake_information)
+    monkeypatch.setattr(cal, "point_setting", lambda n, journal=None: ("point", n))
+    t = cal.information_of_checked(tmp_path / "study.journal", trials=7)
+    assert list(seen["settings"]) == ["rigid grasp", "identified (point 5)", "point 3"]
+    assert seen["settings"]["point 3"] == ("point", 3)
+    assert seen["pegs"] == cal.PEGS and seen["trials"] == 7
+    assert list(pd.read_csv(tmp_path / "information-5.csv")["cell"]) == list(t["cell"])

@@ -190,6 +190,14 @@ def _has_browser():
     return all(Path(p).exists() for p in ("/usr/bin/chromium", "/usr/bin/chromedriver"))
 
 
+def _need_browser() -> None:
+    """Skip a browser test without chromium here; under CI its absence is a failure."""
+    if not _has_browser():
+        if os.environ.get("CI") == "true":
+            pytest.fail("CI must install Debian's chromium and chromium-driver")
+        pytest.skip("no chromium here")
+
+
 @pytest.fixture
 def tiny_project(tmp_path):
     """A project with one chapter whose executed notebook shows math, a kept figure, a
@@ -218,20 +226,14 @@ def test_the_site_builds_and_reads_well_in_a_browser(tiny_project):
     assert (index.parent / "_static" / "mathjax" / "MathJax.js").is_file()
     assert "4/10" not in page and "HBox" not in page        # no progress bar, no widget
     assert "Chapter 1: a test" in index.read_text()
-    if not _has_browser():
-        if os.environ.get("CI") == "true":
-            pytest.fail("CI must install Debian's chromium and chromium-driver")
-        pytest.skip("no chromium here")
+    _need_browser()
     rows = site.check_site(index.parent, tiny_project, mode="smoke")
     assert {r["page"] for r in rows} == {"index.html", "ch01_intro.html"}
     assert (tiny_project / "build" / "site-screenshots" / "ch01_intro.png").stat().st_size > 0
 
 
 def test_the_browser_check_catches_raw_tex_and_missing_figures(tiny_project):
-    if not _has_browser():
-        if os.environ.get("CI") == "true":
-            pytest.fail("CI must install Debian's chromium and chromium-driver")
-        pytest.skip("no chromium here")
+    _need_browser()
     index = site.build_site("smoke", tiny_project)
     static = index.parent / "_static" / "mathjax"
     shutil.rmtree(static)                                   # math left unrendered
@@ -246,10 +248,7 @@ def test_the_browser_check_catches_raw_tex_and_missing_figures(tiny_project):
 
 
 def test_the_browser_check_catches_logistics_repeats_and_overflow(tiny_project):
-    if not _has_browser():
-        if os.environ.get("CI") == "true":
-            pytest.fail("CI must install Debian's chromium and chromium-driver")
-        pytest.skip("no chromium here")
+    _need_browser()
     index = site.build_site("smoke", tiny_project)
     page = index.parent / "ch01_intro.html"
     clean = page.read_text()

@@ -468,9 +468,11 @@ def _sensitivity_markdown(ledger: pd.DataFrame) -> list[str]:
            "identification had in view; the learning claims were not.", "",
            "| claim | quantity | thesis | rigid grasp | identified cell | tier |",
            "|---|---|---:|---:|---:|---|"]
-    for r in t.itertuples(index=False):
-        out.append(f"| {r.claim} | {r.quantity} | {_short(r.thesis)} | "
-                   f"{_short(r[3])} ({r[4]}) | {_short(r[5])} ({r[6]}) | {r.tier} |")
+    for r in t.to_dict("records"):
+        out.append(f"| {r['claim']} | {r['quantity']} | {_short(r['thesis'])} | "
+                   f"{_short(r['rigid grasp'])} ({r['verdict (rigid grasp)']}) | "
+                   f"{_short(r['identified cell'])} ({r['verdict (identified)']}) | "
+                   f"{r['tier']} |")
     return out + [""]
 
 

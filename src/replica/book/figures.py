@@ -154,6 +154,24 @@ def save(obj, artifact_id: str, *, run: BookRun | None = None, index: bool = Fal
 
 #: the output metadata key naming the saved file a displayed figure shows
 ARTIFACT_KEY = "replica_artifact"
+#: the MIME type of a Jupyter widget (a live progress bar)
+WIDGET_MIME = "application/vnd.jupyter.widget-view+json"
+
+
+def reader_output(out: dict) -> dict | None:
+    """An executed notebook's output as a reader should get it: None for a stderr stream
+    (warnings, progress bars) or a widget with nothing else to show; a widget's other
+    representations without the widget and its placeholder text; any other output as it is
+    (in place)."""
+    if out.get("output_type") == "stream" and out.get("name") == "stderr":
+        return None
+    data = out.get("data", {})
+    if WIDGET_MIME in data:
+        data = {k: v for k, v in data.items() if k not in (WIDGET_MIME, "text/plain")}
+        if not data:
+            return None
+        out["data"] = data
+    return out
 #: rows of a saved table shown in the notebook (the CSV keeps them all)
 SHOW_ROWS = 30
 #: widest a saved figure is shown (CSS pixels; the PNG keeps its full resolution)

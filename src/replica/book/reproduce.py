@@ -133,17 +133,16 @@ def keep_notebook(executed: Path, target: Path) -> Path:
     - stderr (warnings, progress bars) and widget outputs (live progress bars) are dropped;
     - papermill's record of the run's input and output paths (the build machine's) is
       dropped."""
-    from replica.book.figures import ARTIFACT_KEY, write_atomic
+    from replica.book.figures import ARTIFACT_KEY, reader_output, write_atomic
     target = Path(target)
     nb = json.loads(Path(executed).read_text())
     for cell in nb.get("cells", []):
         kept = []
         for out in cell.get("outputs", []):
-            if out.get("output_type") == "stream" and out.get("name") == "stderr":
+            out = reader_output(out)
+            if out is None:
                 continue
             data = out.get("data", {})
-            if "application/vnd.jupyter.widget-view+json" in data:
-                continue
             name = out.get("metadata", {}).get(ARTIFACT_KEY)
             if name and "image/png" in data:
                 link = Path(os.path.relpath(target.parent.parent / name, target.parent))

@@ -37,14 +37,10 @@ import sys
 from pathlib import Path
 
 from replica._project import MODES, project_root
-from replica.book.figures import ARTIFACT_KEY, figures_root
+from replica.book.figures import ARTIFACT_KEY, figures_root, reader_output
 
 __all__ = ["notebooks_dir", "clean_notebook", "NotebookNotFinished", "index_markdown",
            "build_site", "check_site", "SiteCheckFailed", "main"]
-
-#: output types a reader should not see on the site
-_WIDGET_MIME = "application/vnd.jupyter.widget-view+json"
-
 
 class NotebookNotFinished(RuntimeError):
     """An executed notebook that did not run to the end."""
@@ -86,7 +82,8 @@ def clean_notebook(nb: dict, name: str = "notebook", figures: Path | None = None
             tags.append("remove-cell")     # the run's mode and seed are printed below them
         kept = []
         for out in cell.get("outputs", []):
-            if out.get("output_type") == "stream" and out.get("name") == "stderr":
+            out = reader_output(out)
+            if out is None:
                 continue
             data = out.get("data", {})
             art = out.get("metadata", {}).get(ARTIFACT_KEY)
@@ -98,12 +95,6 @@ def clean_notebook(nb: dict, name: str = "notebook", figures: Path | None = None
                 data["image/png"] = base64.b64encode(png.read_bytes()).decode("ascii")
                 data.pop("text/plain", None)
                 data.pop("text/markdown", None)     # the kept notebook's link to the PNG
-            if _WIDGET_MIME in data:
-                data = {k: v for k, v in data.items()
-                        if k not in (_WIDGET_MIME, "text/plain")}
-                if not data:
-                    continue
-                out["data"] = data
             kept.append(out)
         cell["outputs"] = kept
     out_nb.get("metadata", {}).pop("widgets", None)

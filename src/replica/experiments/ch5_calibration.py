@@ -36,11 +36,11 @@ from replica._project import project_root
 
 __all__ = ["Target", "TARGETS", "Parameter", "PARAMETERS", "STUDY_PHYSICS", "Setting",
            "reference_setting", "identified_setting", "measure", "misfit", "study",
-           "trials_table", "JOURNAL",
-           "SCALES", "CalibrationScale", "fit_table", "history", "importances", "journal_path",
+           "trials_table", "JOURNAL", "SCALES", "CalibrationScale", "fit_table", "history",
+           "importances", "journal_path",
            "REFERENCE_MEASUREMENTS", "reference_measurements", "check_point", "information",
            "tradeoff", "IDENTIFIED", "rounded", "write_identified", "identified",
-           "identified_table", "information_pivot", "checked_points",
+           "identified_table", "information_pivot", "checked_points", "information_of_checked",
            "point_setting"]
 
 PEGS = ("cylinder", "square", "triangle")
@@ -111,11 +111,9 @@ NATIVE_CCD_PEGS: tuple = ()
 
 @dataclass(frozen=True)
 class Setting:
-    """Values for some :data:`PARAMETERS` over a named cell (``base``, one of
-    :data:`replica.tasks.zebra.CELL_VARIANTS`: the others keep that cell's values) and the
-    physics fixed for the study. The study's points set every parameter over the rigid grasp,
-    the cell the study started from, so a point names the same cell whatever the model's
-    defaults."""
+    """Values for some :data:`PARAMETERS` over a named cell (``base``, of
+    :data:`replica.tasks.zebra.CELL_VARIANTS`) and the physics fixed for the study. The study's
+    points set every parameter over the rigid grasp, whatever the model's defaults."""
 
     values: tuple
     physics: tuple = tuple(sorted(STUDY_PHYSICS.items()))
@@ -329,23 +327,29 @@ def check_point(number: int, journal: Path | None = None, workers=None,
     ``check-<number>.json`` with its parameters; returns the measurements."""
     import json
     setting = point_setting(number, journal)
-    values = dict(setting.values)
     out = measure(setting, mode, "all", workers)
-    path = _journal(journal).parent
-    (path / f"check-{number}.json").write_text(json.dumps(
-        {"point": number, "mode": mode, "trials": SCALES[mode].trials, "params": values,
-         "measurements": out, "misfit": misfit(out)}, indent=1) + "\n")
+    (_journal(journal).parent / f"check-{number}.json").write_text(json.dumps(
+        {"point": number, "mode": mode, "trials": SCALES[mode].trials,
+         "params": dict(setting.values), "measurements": out, "misfit": misfit(out)},
+        indent=1) + "\n")
     return out
 
 
-def point_setting(number: int, journal: Path | None = None) -> Setting:
-    """The :class:`Setting` of point ``number`` of the study."""
-    table = trials_table(journal)
+def _point_row(table: pd.DataFrame, number: int) -> pd.Series:
     row = table[table["number"] == number]
     if row.empty:
         raise ValueError(f"the study has no point {number}; it holds "
                          f"{sorted(table['number'])}")
-    return Setting.of({p.name: float(row[f"params_{p.name}"].iloc[0]) for p in PARAMETERS})
+    return row.iloc[0]
+
+
+def _row_setting(row: pd.Series) -> Setting:
+    return Setting.of({p.name: float(row[f"params_{p.name}"]) for p in PARAMETERS})
+
+
+def point_setting(number: int, journal: Path | None = None) -> Setting:
+    """The :class:`Setting` of point ``number`` of the study."""
+    return _row_setting(_point_row(trials_table(journal), number))
 
 
 #: the torques the information table's classifier reads: all three, the two across the peg
@@ -359,13 +363,11 @@ INFORMATION_TIMEOUT = 30.0
 def information(settings: dict, pegs=("square", "triangle"), trials: int = 100,
                 seed: int = 0) -> pd.DataFrame:
     """What the readings at rest tell of the direction to the hole (``octant``) and of the yaw
-    error's sign (``yaw_sign``, where ``|error| > 1`` degree), per cell and peg: on ``trials``
-    random trials of each cell (the same starts and actions in every cell), the accuracy of a
-    gradient-boosting classifier (trial-grouped 5-fold cross-validation,
-    :func:`replica.experiments.ch5_diagnostics.state_information`) over each set of
-    :data:`TORQUE_SETS`, against chance (the commonest class). ``settings`` maps a cell's name
-    to its :class:`Setting`. Columns ``cell``, ``peg``, ``target``, ``torques``, ``n``,
-    ``chance``, ``accuracy``."""
+    error's sign (``yaw_sign``, ``|error| > 1`` degree), per cell (``settings``: name ->
+    :class:`Setting`) and peg, on ``trials`` seeded random trials: the accuracy of
+    :func:`replica.experiments.ch5_diagnostics.state_information`'s classifier over each set
+    of :data:`TORQUE_SETS`, against chance. Columns ``cell``, ``peg``, ``target``,
+    ``torques``, ``n``, ``chance``, ``accuracy``."""
     from replica.experiments.ch5_diagnostics import sensing_samples, state_information
     if not settings:
         raise ValueError("settings must name at least one cell")
@@ -401,17 +403,15 @@ def rounded(values: dict) -> dict:
 def write_identified(number: int, journal: Path | None = None, workers=None,
                      mode: str = "check") -> dict:
     """Record point ``number`` as the identified cell (:data:`IDENTIFIED`): its values, its
-    measurements in the study, and the measurements of the identified cell as the model's
-    defaults hold it (:func:`identified_setting`, ``mode`` scale: 300 random trials per peg).
-    Refuses when the defaults are not the point's values to three significant figures."""
+    study measurements, and the cell measured as the defaults hold it (``mode``: 300 trials
+    per peg). Refuses defaults that are not the point's values to three significant figures."""
     import json
 
     from replica.tasks.zebra import cell_variant
-    table = trials_table(journal)
-    row = table[table["number"] == number]
-    if row.empty or row["state"].iloc[0] != "COMPLETE":
+    row = _point_row(trials_table(journal), number)
+    if row["state"] != "COMPLETE":
         raise ValueError(f"point {number} is not a complete point of the study")
-    values = dict(point_setting(number, journal).values)
+    values = dict(_row_setting(row).values)
     scene, control = cell_variant("identified")
     have = {p.name: getattr(scene if p.where == "scene" else control, p.name)
             for p in PARAMETERS}
@@ -420,24 +420,20 @@ def write_identified(number: int, journal: Path | None = None, workers=None,
         raise ValueError(f"the model's defaults {have} are not point {number}'s values "
                          f"{want}: set them in Scene and ControlParams first")
     out = measure(identified_setting(), mode, "all", workers)
-    study = {t.name: float(row[f"user_attrs_{t.name}"].iloc[0]) for t in TARGETS}
+    study = {t.name: float(row[f"user_attrs_{t.name}"]) for t in TARGETS}
     record = {"point": number, "params": values, "defaults": want,
               "study": {"trials": SCALES["full"].trials, "measurements": study},
               "check": {"mode": mode, "trials": SCALES[mode].trials, "measurements": out,
                         "misfit": misfit(out)}}
-    path = project_root() / IDENTIFIED if journal is None else _journal(journal).parent / \
-        IDENTIFIED.name
-    path.write_text(json.dumps(record, indent=1) + "\n")
+    (_journal(journal).parent / IDENTIFIED.name).write_text(json.dumps(record, indent=1) + "\n")
     return record
 
 
 def checked_points(journal: Path | None = None) -> pd.DataFrame:
-    """The study's points measured again on 300 random trials per peg (the ``check-*.json``
-    files beside the journal: :func:`check_point`, of a point's exact values, and
-    ``check-<N>-rounded.json``, of its values to three significant figures as
-    :func:`write_identified` measures them), one row each: the point, which values, the
-    misfit and every target's measurement, lowest misfit first. The identified cell is the
-    first: of the points checked, the one the study's objective ranks best on 300 trials."""
+    """The study's points measured again on 300 random trials per peg (``check-*.json``
+    beside the journal, of a point's exact values or, ``-rounded``, its defaults' values), one
+    row each: point, values, misfit and every target, lowest misfit first. The identified
+    cell is the first: the checked point the study's objective ranks best on 300 trials."""
     import json
     rows = []
     for f in sorted(_journal(journal).parent.glob("check-*.json")):
@@ -476,6 +472,21 @@ def identified_table(record: dict, reference: dict | None = None) -> pd.DataFram
             row["rigid grasp"] = float(reference[t.name])
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def information_of_checked(journal: Path | None = None, trials: int = 100) -> pd.DataFrame:
+    """:func:`information` of the rigid grasp, the identified cell and every other checked
+    point, every peg; written beside the journal as ``information-<identified point>.csv``."""
+    directory = _journal(journal).parent
+    point = identified(directory / IDENTIFIED.name)["point"]
+    settings = {"rigid grasp": reference_setting(),
+                f"identified (point {point})": identified_setting()}
+    for n in checked_points(journal)["point"]:
+        if n != point:
+            settings[f"point {n}"] = point_setting(int(n), journal)
+    t = information(settings, pegs=PEGS, trials=trials)
+    t.to_csv(directory / f"information-{point}.csv", index=False, float_format="%.4f")
+    return t
 
 
 def information_pivot(table: pd.DataFrame) -> pd.DataFrame:
@@ -600,12 +611,10 @@ def _miss(t: Target, v: float) -> float:
 
 
 def tradeoff(table: pd.DataFrame) -> pd.DataFrame:
-    """The trade-off between the targets over the study's complete points: for each target,
-    the point that comes closest to it (its miss in tolerances beyond the tolerance: 0 when
-    met; among the points that meet it, the one with the lowest misfit over the others), that
-    point's measurement, and how many of the other targets it meets and its misfit over
-    them. A target whose closest point still misses it is out of the study's reach;
-    where the point that meets one target misses others, the targets pull apart."""
+    """The trade-off between the targets over the study's complete points: per target, the
+    point closest to it (its miss in tolerances beyond the tolerance, 0 when met; ties go to
+    the lowest misfit over the others), its measurement, and how many other targets it meets
+    and its misfit over them. A target whose closest point misses it is out of reach."""
     done = _complete(table)
     rows = []
     for t in TARGETS:
@@ -614,15 +623,15 @@ def tradeoff(table: pd.DataFrame) -> pd.DataFrame:
         miss = done[col].map(lambda v, t=t: _miss(t, float(v)))
         rest = done.apply(lambda r, others=others: misfit(
             {o.name: float(r[f"user_attrs_{o.name}"]) for o in others}), axis=1)
-        best = done.loc[pd.DataFrame({"m": miss, "r": rest}).sort_values(["m", "r"]).index[0]]
+        at = pd.DataFrame({"m": miss, "r": rest}).sort_values(["m", "r"]).index[0]
+        best = done.loc[at]
         rows.append({"target": t.name, "thesis": t.value, "kind": t.kind,
                      "closest point": int(best["number"]), "measured": float(best[col]),
                      "miss (tolerances)": float(miss.min()),
                      "points meeting it": int(done[col].map(lambda v, t=t: _met(t, v)).sum()),
                      "others met there": sum(_met(o, float(best[f"user_attrs_{o.name}"]))
                                              for o in others),
-                     "misfit of the others": misfit({o.name: float(best[f"user_attrs_{o.name}"])
-                                                     for o in others})})
+                     "misfit of the others": float(rest[at])})
     out = pd.DataFrame(rows)
     out.attrs["points"] = len(done)
     return out
@@ -659,9 +668,9 @@ def main(argv=None):
                     help="measure the rigid-grasp cell instead (written beside the journal)")
     ap.add_argument("--check", type=int, default=None, metavar="N",
                     help="measure point N of the study again on 300 starts per peg")
-    ap.add_argument("--information", type=int, default=None, metavar="N",
-                    help="the information table of point N against the rigid grasp, written "
-                         "beside the journal")
+    ap.add_argument("--information", action="store_true",
+                    help="the information table of the rigid grasp, the identified cell and "
+                         "the other checked points, written beside the journal")
     ap.add_argument("--identified", type=int, default=None, metavar="N",
                     help="record point N as the identified cell (the model's defaults must "
                          "hold its values) and measure it on 300 starts per peg")
@@ -670,12 +679,8 @@ def main(argv=None):
         out = write_identified(args.identified, args.journal, args.workers)
         print(pd.Series(out["check"]["measurements"]).to_string())
         return out
-    if args.information is not None:
-        t = information({"rigid grasp": reference_setting(),
-                         f"point {args.information}": point_setting(args.information,
-                                                                    args.journal)})
-        out = _journal(args.journal).parent / f"information-{args.information}.csv"
-        t.to_csv(out, index=False, float_format="%.4f")
+    if args.information:
+        t = information_of_checked(args.journal)
         print(t.to_string())
         return t
     if args.check is not None:

@@ -200,8 +200,7 @@ def _definitions_key(files) -> str:
     """A short hash of the code in ``files`` that does not depend on where it lives: the set
     of their top-level statements (functions, classes, constants, each without docstrings,
     comments and the imports in their bodies), leaving out imports and ``__all__``, in an
-    order of their own; a file
-    that is not Python counts by its name and bytes. Moving a definition between these
+    order of their own; a file that is not Python counts by its name and bytes. Moving a definition between these
     files, splitting one of them or reordering it keeps the key; renaming a definition, or
     changing what it computes, changes it."""
     parts = []
