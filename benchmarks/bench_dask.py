@@ -44,14 +44,15 @@ def main():
     print(f"8 tasks x {trials} random square trials ({sim:.0f} simulated s): 1 worker "
           f"{t1:.1f} s, 2 workers {t2:.1f} s; efficiency T1 / (2 T2) = {t1 / (2 * t2):.2f}")
     # the full chapter 5 run's critical path, at the square's speed measured here
-    from replica.experiments.ch5 import critical_path, projection
-    path = critical_path("full")
+    from replica.experiments import chapters
+    from replica.experiments.ch5 import projection
+    path = chapters.critical_path("ch05", "full")
     speed = sim / t1
     total = float(path["total_s"].iloc[-1])
     print(f"chapter 5, full run: critical path {' -> '.join(path['task'])}, {total:,.0f} "
           f"simulated s, {total / speed / 60:.0f} min at the {speed:.0f} x real time measured "
           f"here on one worker (whatever the number of workers)")
-    proj = projection("full", speed=speed, workers=2)
+    proj = projection("full", speed=speed, workers=2, of=chapters.tasks("ch05", "full"))
     print(f"chapter 5, full run: {proj['total_sim_s']:,.0f} simulated s, about "
           f"{proj['wall_s'] / 3600:.1f} h on 2 workers at that speed")
 

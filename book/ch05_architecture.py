@@ -25,7 +25,7 @@ import pandas as pd
 
 import replica.book.figures
 from replica.book import claims, plotting
-from replica.experiments import ch5, ch5_cell
+from replica.experiments import ch5, ch5_cell, chapters
 from replica.experiments import ch5_calibration as cal
 from replica.experiments import ch5_diagnostics as diag
 from replica.tasks.zebra import KGF, ControlParams, Scene, render
@@ -369,11 +369,11 @@ display(claims.assume(
     f"tests {sc5.cyl_transfer_trials}, retraining {sc5.cyl_retrain_trials}.",
 ))
 
-tasks = ch5.run_all(mode, seed, workers=2, progress=False)
+tasks = chapters.run("ch05", mode, seed, workers=2, progress=False)
 # the wall times are the run's log (beside the cache), not a result: they differ run to run
 print(f"{len(tasks)} tasks, {tasks.finished_s.max() / 60:.1f} min of wall time")
 # the longest chain of dependent tasks: what bounds the run however many workers it has
-path = ch5.critical_path(mode, seed)
+path = chapters.critical_path("ch05", mode, seed)
 print(f"critical path: {' -> '.join(path.task)}, {path.total_s.iloc[-1]:,.0f} simulated s")
 
 # %% [markdown]

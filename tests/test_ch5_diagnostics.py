@@ -338,16 +338,20 @@ def test_ablation_table_has_the_four_corners_for_the_triangle(tmp_path, monkeypa
 
 
 def test_the_diagnostics_are_tasks_of_the_chapters_graph(monkeypatch):
-    from replica.experiments import ch5
-    keys = {k: d for k, d, _ in ch5.tasks("smoke", 0)}
+    from replica.experiments import ch5, chapters
+    keys = {k: t.deps for k, t in chapters.tasks("ch05", "smoke", 0).items()}
     diag = {k for k in keys if k[0] == "diag"}
-    assert diag == {k for k, _, _ in D.tasks("smoke")}
+    own = D.tasks("smoke")
+    assert diag == {k for k in own if k[0] == "diag"}
+    # the diagnostics bring the chapter 5 tasks they read, as chapter 5 declares them
+    assert {k for k in own if k[0] != "diag"} == {("som_data", "square"), ("som", "square"),
+                                                  ("som_data", "triangle"), ("som", "triangle")}
+    assert own[("som", "square")] == ch5.tasks("smoke", 0)[("som", "square")]
     assert ("diag", "ablation", "square", "true octant") in diag
     assert keys[("diag", "ablation", "triangle", "true yaw sign")] == (("som", "triangle"),)
     assert len([k for k in diag if k[1] == "samples"]) == 3 * len(D.VARIANTS)
     assert not any(k[0] == "seed" and k[2] == "diag" for k in keys)   # the first seed only
-    with pytest.raises(ValueError, match="unknown diagnostics task"):
-        D.run_task(("diag", "nothing"), "smoke")
+    assert not any(k[0] == "diag" for k in ch5.tasks("smoke", 0))
     # the cached diagnostics are keyed by their code: a change to it gives a new key
     key = D._computation_key()
     assert len(key) == 8 and key == D._computation_key()

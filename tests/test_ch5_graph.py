@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from replica.agent import QLearner
-from replica.experiments import ch5, scheduler_address
+from replica.experiments import ch5, graph, scheduler_address
 
 # a few cheap smoke tasks: the chain som_data -> som -> learning run of the square, and a
 # random-controller evaluation chunk that depends on nothing
@@ -33,25 +33,25 @@ def one_worker_cluster():
 
 
 def test_only_pulls_in_the_dependencies_and_ranks_by_the_chain_of_work():
-    graph = ch5._task_graph("smoke", 0, SMOKE_TASKS)
-    assert {ch5._task_name(k) for k in graph} == SMOKE_NAMES
-    order = list(graph)
-    for k, (deps, _) in graph.items():  # every task after its dependencies
+    planned = graph.plan(ch5.tasks("smoke", 0), SMOKE_TASKS)
+    assert {graph.task_name(k) for k in planned} == SMOKE_NAMES
+    order = list(planned)
+    for k, (deps, _) in planned.items():  # every task after its dependencies
         assert all(order.index(d) < order.index(k) for d in deps)
-    prio = {ch5._task_name(k): p for k, (_, p) in graph.items()}
+    prio = {graph.task_name(k): p for k, (_, p) in planned.items()}
     # the SOM data starts the longest chain; the cheap SOM unlocks the learning run
     assert prio["som_data/square"] > prio["som/square"] > prio["learn/square"]
     assert prio["som/square"] > prio["eval/cyl_random_long/0"]
-    assert set(ch5._task_graph("smoke", 0, ["som/square"])) == {("som_data", "square"),
-                                                                ("som", "square")}
-    assert len(ch5._task_graph("smoke", 0)) == len(ch5.tasks("smoke", 0))
+    assert set(graph.plan(ch5.tasks("smoke", 0), ["som/square"])) == {("som_data", "square"),
+                                                                      ("som", "square")}
+    assert len(graph.plan(ch5.tasks("smoke", 0))) == len(ch5.tasks("smoke", 0))
 
 
 def test_results_do_not_depend_on_the_scheduler(tmp_path, monkeypatch, one_worker_cluster):
     runs = {}
     monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path / "serial"))
     table = ch5.run_all("smoke", 0, workers=1, progress=False, only=SMOKE_TASKS)
-    assert set(table.task) == SMOKE_NAMES and list(table.columns) == ["task", "wall_s",
+    assert set(table.task) == SMOKE_NAMES and list(table.columns) == ["task", "group", "wall_s",
                                                                       "finished_s"]
     runs["serial"] = _outputs(tmp_path / "serial")
 
@@ -91,7 +91,7 @@ def _broken_som_data(root, peg="triangle"):
 def test_a_failing_task_is_named(tmp_path, monkeypatch):
     monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
     _broken_som_data(tmp_path)
-    with pytest.raises(RuntimeError, match="ch5 task som/triangle failed") as err:
+    with pytest.raises(RuntimeError, match="task som/triangle failed") as err:
         ch5.run_all("smoke", 0, workers=1, progress=False, only=["learn/triangle"])
     assert isinstance(err.value.__cause__, ValueError)
     assert not list(tmp_path.rglob("learn_triangle_*"))
@@ -104,7 +104,7 @@ def test_a_failing_task_on_a_cluster_is_named_and_the_cluster_kept(tmp_path, mon
     monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
     _broken_som_data(tmp_path)
     address = one_worker_cluster.scheduler_address
-    with pytest.raises(RuntimeError, match="ch5 task som/triangle failed"):
+    with pytest.raises(RuntimeError, match="task som/triangle failed"):
         ch5.run_all("smoke", 0, scheduler=address, progress=False,
                     only=[("learn", "triangle"), ("eval", "cyl_random_long", 0)])
     assert not list(tmp_path.rglob("learn_triangle_*"))
@@ -121,14 +121,13 @@ def test_a_failing_task_on_a_cluster_is_named_and_the_cluster_kept(tmp_path, mon
 
 
 def test_workers_with_other_sources_are_refused(tmp_path):
-    class Workers:  # what Client.run answers: the source hash of each worker
-        def run(self, function):
-            return {"tcp://10.0.0.7:40000": function(), "tcp://10.0.0.8:40000": "0123456789"}
-
-    with pytest.raises(RuntimeError, match="other replica sources.*10.0.0.8"):
-        ch5._check_workers(Workers(), ch5._source_hash())
+    ch5.require_sources(ch5._source_hash())           # this process: the same sources
+    with pytest.raises(RuntimeError, match="other replica sources.*0123456789"):
+        ch5.require_sources("0123456789")
+    task = ch5.cache_task(ch5.runs._som_data_task, ("square", "smoke", 0),
+                          where=(str(tmp_path), "0123456789"))
     with pytest.raises(RuntimeError, match="sources .* differ"):
-        ch5._graph_task(("som_data", "square"), "smoke", 0, (str(tmp_path), "0123456789"))
+        task.fn(*task.args)
     assert not list(tmp_path.iterdir())
 
 
@@ -227,16 +226,16 @@ def test_the_cache_key_ignores_docstrings_and_comments_but_not_code(tmp_path):
 @pytest.mark.parametrize("mode", ["smoke", "full"])
 def test_the_critical_path_is_the_longest_chain_of_dependent_tasks(mode):
     path = ch5.critical_path(mode)
-    graph = ch5._task_graph(mode, 0)
-    names = {ch5._task_name(k): k for k in graph}
+    planned = graph.plan(ch5.tasks(mode, 0))
+    names = {graph.task_name(k): k for k in planned}
     keys = [names[t] for t in path["task"]]
-    assert not graph[keys[0]][0]                      # it starts at a task with no inputs
+    assert not planned[keys[0]][0]                    # it starts at a task with no inputs
     for before, after in zip(keys, keys[1:]):
-        assert before in graph[after][0]              # each task waits on the one before
-    ends = [k for k in graph if not any(k in d for d, _ in graph.values())]
+        assert before in planned[after][0]            # each task waits on the one before
+    ends = [k for k in planned if not any(k in d for d, _ in planned.values())]
     assert keys[-1] in ends                           # and nothing waits on the last
     # its total is the highest priority in the graph: no chain is longer
-    assert path["total_s"].iloc[-1] == pytest.approx(max(p for _, p in graph.values()))
+    assert path["total_s"].iloc[-1] == pytest.approx(max(p for _, p in planned.values()))
     np.testing.assert_allclose(path["total_s"], np.cumsum(path["cost_s"]))
     if mode == "full":        # the square's map, its 8,000 learning trials, one evaluation
         assert list(path["task"][:3]) == ["som_data/square", "som/square", "learn/square"]

@@ -18,7 +18,7 @@ def smoke_cache(tmp_path_factory):
 
 
 def test_run_all_computes_every_task(smoke_cache):
-    keys = {"/".join(map(str, k)) for k, _, _ in ch5.tasks("smoke", 0)}
+    keys = {"/".join(map(str, k)) for k in ch5.tasks("smoke", 0)}
     assert set(smoke_cache.task) == keys
     # a second call finds everything in the cache
     again = ch5.run_all("smoke", seed=0, workers=1, progress=False)
@@ -91,7 +91,7 @@ def test_above_chance_uses_the_binomial_error():
 def test_seeds_and_undecided_orders_in_smoke_mode(smoke_cache):
     sc = ch5.scale("smoke")
     assert sc.n_seeds == 2
-    keys = {k for k, _, _ in ch5.tasks("smoke", 0)}
+    keys = set(ch5.tasks("smoke", 0))
     assert ("seed", 1, "learn", "square") in keys
     assert ("seed", 1, "som", "triangle") in keys
     assert not any(k[0] == "seed" and k[2] == "retrain" for k in keys)

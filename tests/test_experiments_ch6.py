@@ -134,13 +134,20 @@ def test_deep_rl_wrapper_starts_the_trials_of_chapter_5_and_logs_them():
 
 # ---------------------------------------------------------------------------- the graph
 def test_tasks_read_the_chapter_5_runs_they_compare_with():
-    keys = {k: d for k, d, _ in ch6.tasks("full")}
+    keys = {k: t.deps for k, t in ch6.tasks("full").items()}
     assert keys[("ch6", "winner", "square")] == (("learn", "square"),)
     assert keys[("seed", 2, "ch6", "grid", "cylinder")] == (("seed", 2, "som_data", "cylinder"),
                                                            ("seed", 2, "som", "cylinder"))
     assert keys[("seed", 1, "ch6", "automaton", "square")] == (("seed", 1, "som", "square"),)
-    conds = {k[-2] for k in keys}
+    conds = {k[-2] for k in keys if "ch6" in k}
     assert conds == set(ch6.CONDITIONS)
+    # with the chapter 5 tasks they read, as chapter 5 declares them, and no other
+    from replica.experiments import ch5
+    upstream = {k for k in keys if "ch6" not in k}
+    assert ("learn", "square") in upstream and ("retrain",) not in upstream
+    assert all(ch6.tasks("full")[k] == ch5.tasks("full", 0)[k] for k in upstream)
+    with pytest.raises(ValueError, match="seed must be 0"):
+        ch6.tasks("full", 1)
 
 
 def test_scale_and_arguments_are_checked():

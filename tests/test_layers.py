@@ -209,16 +209,23 @@ def import_circles(root: Path) -> list[list[str]]:
 
 #: the one import circle left, among chapter 5's and 6's experiments: it may shrink, and no
 #: other may appear
-KNOWN_CIRCLE = {"replica.experiments.ch5", "replica.experiments.ch5.analysis",
-                "replica.experiments.ch5.graph", "replica.experiments.ch5.runs",
-                "replica.experiments.ch5.sweeps", "replica.experiments.ch5_diagnostics",
-                "replica.experiments.ch5_diagnostics.runs",
-                "replica.experiments.ch5_diagnostics.sensing", "replica.experiments.ch6"}
+def test_no_import_circle():
+    assert import_circles(SRC) == []
 
 
-def test_no_new_import_circle():
-    circles = import_circles(SRC)
-    assert all(set(c) <= KNOWN_CIRCLE for c in circles), circles
+def test_the_runner_imports_no_chapter():
+    """The book's runner builds and runs any graph of tasks; the chapters declare theirs."""
+    tree = ast.parse((SRC / "replica" / "experiments" / "graph.py").read_text())
+    imported = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            imported |= {f"{node.module}.{a.name}" for a in node.names} | {node.module}
+        elif isinstance(node, ast.Import):
+            imported |= {a.name for a in node.names}
+    chapters = {m for m in imported if m.startswith("replica.experiments.")
+                and m.split(".")[2].startswith("ch")}
+    assert not chapters, chapters
+    assert "replica.experiments.scheduler_address" in imported    # it sees what it needs
 
 
 def test_the_circle_check_finds_a_circle_through_a_package(tmp_path):

@@ -10,13 +10,15 @@ import pytest
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
-def readme_example(heading: str) -> str:
-    """The first ``python`` code block under the README section ``heading``."""
+def readme_example(heading: str, containing: str = "") -> str:
+    """The first ``python`` code block under the README section ``heading`` (that holds the
+    text ``containing``)."""
     text = README.read_text()
     start = text.index(f"## {heading}\n")
     end = text.find("\n## ", start + 1)
     section = text[start:end if end >= 0 else None]
-    match = re.search(r"```python\n(.*?)```", section, re.S)
+    match = next((m for m in re.finditer(r"```python\n(.*?)```", section, re.S)
+                  if containing in m.group(1)), None)
     if match is None:
         raise AssertionError(f"README section {heading!r} has no python example")
     return match.group(1)
@@ -40,7 +42,7 @@ def test_missing_section_says_so():
 def test_sweep_example_runs_at_smoke_scale(tmp_path, monkeypatch):
     """The README's sweep, shrunk to the smoke mode (2 trials, 1 seed, in this process)."""
     monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
-    code = readme_example("Running on more cores or a cluster")
+    code = readme_example("Running on more cores or a cluster", "sweep")
     for full, small in (('mode="full"', 'mode="smoke"'), ("trials=2000", "trials=2"),
                         ("seeds=range(3)", "seeds=range(1)"), ("workers=2", "workers=1")):
         assert full in code
@@ -50,3 +52,18 @@ def test_sweep_example_runs_at_smoke_scale(tmp_path, monkeypatch):
     table = namespace["table"]
     assert sorted(table.value.unique()) == [0.5, 2.0, 5.0]
     assert set(table.columns) >= {"param", "value", "seed", "first_trial", "success"}
+
+
+def test_chapters_example_runs_at_smoke_scale(tmp_path, monkeypatch):
+    """The README's composed graph of chapters 5 and 6, in the smoke mode, in this process."""
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
+    code = readme_example("Running on more cores or a cluster", "chapters.run")
+    for full, small in (('"quick"', '"smoke"'), ("workers=2", "workers=1")):
+        assert full in code
+        code = code.replace(full, small)
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    table = namespace["table"]
+    assert {"som/square", "learn/square", "diag/oracle/square", "ch6/grid/square"} <= set(
+        table.task)
+    assert (tmp_path / "ch5" / "smoke").is_dir()

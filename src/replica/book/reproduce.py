@@ -13,9 +13,11 @@ memory, executed with the parameters ``mode`` and ``seed``, and the executed cop
 same under ``build/<mode>/``. ``--ledger-only`` runs no notebook: it rebuilds the ledger,
 ``REPRODUCTION.md`` and the README summary from the values the last runs recorded (after a
 change to the evidence tiers or to the report's layout, never to a result).
-``--scheduler tcp://host:8786`` sends chapter 5's task graph to a running Dask cluster (the
-notebooks' kernel gets it as ``$REPLICA_SCHEDULER``); without it the graph runs on a local
-cluster of two worker processes.
+Chapters 5 and 6 declare their runs as one task graph
+(:mod:`replica.experiments.chapters`); it runs first, with a progress bar per task, and their
+notebooks then read its results from the cache. ``--scheduler tcp://host:8786`` sends that
+graph to a running Dask cluster (the notebooks' kernel gets it as ``$REPLICA_SCHEDULER``);
+without it the graph runs on a local cluster of two worker processes.
 """
 
 from __future__ import annotations
@@ -40,8 +42,8 @@ from replica.book.claims import (
 from replica.book.figures import figures_root, read_manifest, write_manifest
 from replica.experiments import scheduler_address
 
-__all__ = ["chapters", "run_notebook", "keep_notebook", "staging_dir", "promote", "log_run",
-           "machine", "main"]
+__all__ = ["chapters", "run_notebook", "run_graph", "keep_notebook", "staging_dir", "promote",
+           "log_run", "machine", "main"]
 
 
 def chapters(root: Path | None = None) -> dict[str, Path]:
@@ -272,6 +274,25 @@ def _check_data(parser, root: Path) -> None:
         os.chdir(here)
 
 
+def run_graph(chosen, mode: str, seed: int = 0, scheduler: str | None = None):
+    """Run the task graph of the chapters in ``chosen`` that declare one
+    (:data:`replica.experiments.chapters.CHAPTERS`) as one graph, with a progress bar per task
+    on the console, before their notebooks read the results from the cache; the table of
+    tasks run (None when no chosen chapter has a graph)."""
+    from replica.experiments import chapters as book_chapters
+
+    graphed = [c for c in chosen if c in book_chapters.CHAPTERS]
+    if not graphed:
+        return None
+    where = f" scheduler={scheduler}" if scheduler else ""
+    print(f"[reproduce] the task graph of {'+'.join(graphed)} mode={mode} seed={seed}{where}",
+          flush=True)
+    t0 = time.perf_counter()
+    table = book_chapters.run(graphed, mode, seed, scheduler=scheduler, progress=True)
+    print(f"[reproduce] {len(table)} tasks done in {time.perf_counter() - t0:.0f} s", flush=True)
+    return table
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m replica.book.reproduce", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -315,6 +336,7 @@ def main(argv: list[str] | None = None) -> int:
                          "pass --allow-dirty, which the manifest records as +dirty)")
     if "ch03" in chosen:
         _check_data(parser, root)
+    run_graph(chosen, mode, ns.seed, ns.scheduler)
     for ch in chosen:
         t0 = time.perf_counter()
         where = f" scheduler={ns.scheduler}" if ns.scheduler else ""

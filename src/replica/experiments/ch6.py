@@ -19,10 +19,10 @@ the peg starts) and with the same trial budget:
   settings, observing the filtered wrench and the location (no SOM, no regions;
   :class:`DeepRLObservation`), from the optional ``[rl]`` extra.
 
-Every run is a task of a Dask graph run by :func:`run_all` (the machinery of chapter 5:
-:func:`replica.experiments.ch5.run_all`), cached under the chapter 5 cache of the mode and
-keyed by the code that computes it, so an interrupted run resumes (the tabular runs from their
-checkpoints; a deep RL run starts again).
+Every run is a task of the book's runner (:mod:`replica.experiments.graph`, declared by
+:func:`tasks` with the chapter 5 tasks it reads, run by :func:`run_all`), cached under the
+chapter 5 cache of the mode and keyed by the code that computes it, so an interrupted run
+resumes (the tabular runs from their checkpoints; a deep RL run starts again).
 """
 
 from __future__ import annotations
@@ -456,15 +456,23 @@ def _seeded(s: int, *key) -> tuple:
     return tuple(key) if s == 0 else ("seed", s, *key)
 
 
-def tasks(mode: str) -> list[tuple]:
-    """The graph's tasks ``(key, dependencies, cost)`` in chapter 5's key convention (keys
-    ``("ch6", condition, peg)`` for the first seed, ``("seed", s, "ch6", condition, peg)`` for
-    the others), after the chapter 5 tasks they read (the map; its data for the grid and
-    k-means; the learning run for ``"winner"``); cost in simulated seconds. The deep learners'
+def tasks(mode: str, seed: int = 0) -> dict:
+    """The chapter's runs as tasks of the book's runner (:mod:`replica.experiments.graph`),
+    ``{key: Task}``, in chapter 5's key convention (``("ch6", condition, peg)`` for the first
+    seed, ``("seed", s, "ch6", condition, peg)`` for the others), with the chapter 5 tasks
+    they read (:func:`replica.experiments.ch5.tasks`: the map; its data for the grid and
+    k-means; the learning run for ``"winner"``); cost in simulated seconds. The chapter runs
+    the seeds 0 to ``n_seeds - 1`` of chapter 5, so ``seed`` must be 0. The deep learners'
     tasks need Stable-Baselines3 (the ``[rl]`` extra) and fail with an ImportError saying so
     without it."""
+    from replica.experiments.graph import plan
+
+    if seed != 0 or isinstance(seed, bool):
+        raise ValueError(f"chapter 6 runs chapter 5's seeds 0 to n_seeds - 1: seed must be 0, "
+                         f"got {seed!r}")
     sc = scale(mode)
-    out = []
+    where = ch5.cache_location()
+    own = {}
     for s in range(sc.n_seeds):
         for peg in sc.pegs:
             som = _seeded(s, "som", peg)
@@ -475,8 +483,13 @@ def tasks(mode: str) -> list[tuple]:
                     deps = (_seeded(s, "learn", peg),)
                 elif cond in ("grid", "kmeans"):
                     deps = (_seeded(s, "som_data", peg), som)
-                out.append((_seeded(s, "ch6", cond, peg), deps,
-                            1.0 if cond == "winner" else cost))
+                own[_seeded(s, "ch6", cond, peg)] = ch5.cache_task(
+                    learning_log, (cond, peg, mode, s), deps=deps,
+                    cost=1.0 if cond == "winner" else cost, group=f"ch6 {cond}", where=where)
+    upstream = ch5.tasks(mode, 0)
+    out = {k: upstream[k] for k in plan(upstream, only={d for t in own.values()
+                                                        for d in t.deps})}
+    out.update(own)
     return out
 
 
@@ -487,33 +500,26 @@ def projection(mode: str, speed: float = 36.0, workers: int = 2) -> dict:
     per worker with ``workers`` workers."""
     sc = scale(mode)
     by_cond: dict[str, float] = {}
-    for key, _, cost in tasks(mode):
-        cond = key[-2]
-        if cond != "winner":
-            by_cond[cond] = by_cond.get(cond, 0.0) + cost
+    for key, task in tasks(mode).items():
+        own = key[2:] if key[0] == "seed" else key
+        if own[0] == "ch6" and own[1] != "winner":
+            by_cond[own[1]] = by_cond.get(own[1], 0.0) + task.cost
     by_cond["record"] = sum(sc.record_trials * _timeout(mode, p) * 0.95
                             for p in sc.pegs) * sc.n_seeds
     total = sum(by_cond.values())
     return {"sim_s": by_cond, "total_sim_s": total, "wall_s": total / speed / workers}
 
 
-def run_task(key, mode: str, seed: int) -> None:
-    """Compute one task of :func:`tasks` (``key`` without its seed prefix)."""
-    _, cond, peg = key
-    learning_log(cond, peg, mode, seed)
-
-
 def run_all(mode: str, workers: int = 2, progress: bool = True,
             scheduler: str | None = None) -> pd.DataFrame:
-    """Every run of this module as one Dask graph with the chapter 5 tasks it reads
-    (:func:`replica.experiments.ch5.run_all`'s machinery: a LocalCluster of ``workers``
+    """Every run of this module with the chapter 5 tasks it reads (:func:`tasks`), run by the
+    book's runner (:func:`replica.experiments.graph.run`: a LocalCluster of ``workers``
     processes, this process, or the cluster at ``scheduler``); the table of tasks run."""
-    mine = tasks(mode)
-    upstream = {d for _, deps, _ in mine for d in deps}
-    graph = ch5._task_graph(mode, 0, only=upstream)
-    for key, deps, cost in mine:
-        graph[key] = (deps, cost)
-    return ch5._execute(graph, mode, 0, workers, progress, scheduler, f"ch6 {mode}")
+    from replica.experiments import graph
+
+    return graph.run(tasks(mode), workers=workers, scheduler=scheduler, progress=progress,
+                     desc=f"ch6 {mode}",
+                     check=functools.partial(ch5.require_sources, ch5.cache_location()[1]))
 
 
 # ---------------------------------------------------------------------------- tables

@@ -44,9 +44,9 @@ run's cache key. Why the learner learns or does not is measured in
 Every function takes ``mode`` (smoke / quick / full) and a ``seed``.
 
 The chapter is four modules, all re-exported here: :mod:`.runs` (the scales, the cache, the
-set-ups, the maps, the learning runs and the evaluations), :mod:`.graph` (the task graph that
-runs them), :mod:`.analysis` (the analysis and one function per figure) and :mod:`.sweeps` (the
-sensitivity sweeps).
+set-ups, the maps, the learning runs and the evaluations), :mod:`.graph` (their tasks for the
+book's runner, :mod:`replica.experiments.graph`), :mod:`.analysis` (the analysis and one
+function per figure) and :mod:`.sweeps` (the sensitivity sweeps).
 """
 
 from replica.experiments.ch5.analysis import (
@@ -77,7 +77,6 @@ from replica.experiments.ch5.analysis import (
     insertion_time,
     learning_seeds,
     policy_map,
-    projection,
     seed_evaluations,
     success_per_block,
     success_rate,
@@ -85,13 +84,13 @@ from replica.experiments.ch5.analysis import (
     trial_logs,
 )
 from replica.experiments.ch5.graph import (
-    _check_workers,
-    _execute,
-    _graph_task,
-    _task_graph,
-    _task_name,
+    cache_location,
+    cache_task,
     critical_path,
+    projection,
+    require_sources,
     run_all,
+    tasks,
 )
 from replica.experiments.ch5.runs import (
     LEARNER,
@@ -129,7 +128,6 @@ from replica.experiments.ch5.runs import (
     som_maps,
     som_scaling,
     state_perception,
-    tasks,
     trained_som,
 )
 from replica.experiments.ch5.sweeps import (
@@ -152,4 +150,5 @@ __all__ = ["SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_HOLE_YAW_DEG", "PEGS", "Scale
            "figure_5_26", "figure_5_28", "figure_5_29", "figure_5_30", "figure_5_31",
            "figure_5_32", "figure_5_33", "figure_5_34", "figure_5_35", "learning_seeds",
            "cylinder_seeds", "seed_evaluations", "trial_logs", "claims", "inconclusive_orders",
-           "projection", "SWEEP_LEARNER", "SWEEP_CONTROL", "SWEEP_PARAMS", "sweep"]
+           "projection", "SWEEP_LEARNER", "SWEEP_CONTROL", "SWEEP_PARAMS", "sweep", "cache_task",
+           "cache_location", "require_sources"]

@@ -24,7 +24,6 @@ from replica.experiments.ch5.runs import (
     learning_run,
     scale,
     som_maps,
-    tasks,
 )
 from replica.learning.qlearning import moving_average
 
@@ -34,7 +33,7 @@ __all__ = ["insertion_time", "success_per_block", "success_vs_time", "success_ra
            "figure_5_24", "figure_5_25", "figure_5_26", "figure_5_28", "figure_5_29",
            "figure_5_30", "figure_5_31", "figure_5_32", "figure_5_33", "figure_5_34",
            "figure_5_35", "learning_seeds", "cylinder_seeds", "seed_evaluations", "trial_logs",
-           "claims", "inconclusive_orders", "projection"]
+           "claims", "inconclusive_orders"]
 
 
 # ---------------------------------------------------------------------------- analysis
@@ -386,15 +385,3 @@ def inconclusive_orders(mode: str, seed: int = 0) -> dict:
             f"{success_rate(b, within=sc.poly_timeout):.1f}% with the triangle's, random "
             f"{r30:.1f}% within {sc.poly_timeout:.0f} s)")
     return out
-
-
-def projection(mode: str, speed: float = 65.0, workers: int = 2) -> dict:
-    """A rough plan of a run of ``mode``: simulated seconds of every task kind (from the task
-    costs of :func:`tasks`, which rate failed trials at their timeout) and the wall time at
-    ``speed`` times real time per worker, with ``workers`` workers."""
-    by_kind: dict[str, float] = {}
-    for key, _, cost in tasks(mode, 0):
-        by_kind[key[0] if key[0] != "learn" else f"learn/{key[1]}"] = (
-            by_kind.get(key[0] if key[0] != "learn" else f"learn/{key[1]}", 0.0) + cost)
-    total = sum(by_kind.values())
-    return {"sim_s": by_kind, "total_sim_s": total, "wall_s": total / speed / workers}

@@ -32,8 +32,8 @@ from replica.learning.som import SOM, Phase
 __all__ = ["SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_HOLE_YAW_DEG", "PEGS", "Scale", "SCALES",
            "scale", "cache_dir", "LEARNER", "TIMEOUT_TERMINAL", "LEARNING", "som_data",
            "SOM_SCALING", "trained_som", "som_scaling", "state_perception", "SOMMap", "som_maps",
-           "LearningRun", "learning_run", "retrain_start_trial", "evaluation", "tasks",
-           "SEED_RUNS", "SEED_EVALS"]
+           "LearningRun", "learning_run", "retrain_start_trial", "evaluation", "SEED_RUNS",
+           "SEED_EVALS"]
 
 #: Sect. 5.3.1: 150,000 steps (alpha 0.1, radius 4), then 1,500,000 (alpha 0.05, radius 2)
 SOM_PHASES = ((150_000, 0.1, 4.0), (1_500_000, 0.05, 2.0))
@@ -200,9 +200,9 @@ def _definitions_key(files) -> str:
     """A short hash of the code in ``files`` that does not depend on where it lives: the set
     of their top-level statements (functions, classes, constants, each without docstrings,
     comments and the imports in their bodies), leaving out imports and ``__all__``, in an
-    order of their own; a file that is not Python counts by its name and bytes. Moving a definition between these
-    files, splitting one of them or reordering it keeps the key; renaming a definition, or
-    changing what it computes, changes it."""
+    order of their own; a file that is not Python counts by its name and bytes. Moving a
+    definition between these files, splitting one of them or reordering it keeps the key;
+    renaming a definition, or changing what it computes, changes it."""
     parts = []
     for f in files:
         f = Path(f)
@@ -625,43 +625,6 @@ def evaluation(name: str, mode: str, seed: int = 0) -> pd.DataFrame:
                          f"{sorted(_evaluations(sc))}")
     logs = [_eval_chunk_task(name, c, mode, seed) for c in range(_n_chunks(sc, name))]
     return pd.concat(logs, ignore_index=True)
-
-
-# ---------------------------------------------------------------------------- run all
-def tasks(mode: str, seed: int = 0) -> list[tuple]:
-    """Every cached computation of the chapter as ``(key, dependencies, cost)``; ``cost`` is
-    a rough estimate in simulated seconds, to schedule the longest first."""
-    sc = scale(mode)
-    out = []
-    for peg in PEGS:
-        cost = sc.som_vectors / sc.sense_tail * 1.25
-        out.append((("som_data", peg), (), cost))
-        out.append((("som", peg), (("som_data", peg),), 1.0))
-    for name, (peg, som_peg) in LEARNING.items():
-        n = _n_learning(sc, name)
-        t = _timeout(sc, peg)
-        out.append((("learn", name), (("som", som_peg),), n * t * 0.95))
-    out.append((("retrain",), (("learn", "cylinder"),), sc.cyl_retrain_trials * sc.cyl_timeout))
-    for name, (_, _, run, n, timeout, _, _) in _evaluations(sc).items():
-        deps = (("learn", run),) if run else ()
-        for c in range(_n_chunks(sc, name)):
-            cnt = min(sc.chunk, n - c * sc.chunk)
-            out.append((("eval", name, c), deps, cnt * timeout * 0.95))
-    # the diagnostics of "Why it learns" (the first seed only)
-    from replica.experiments import ch5_diagnostics
-    out.extend(ch5_diagnostics.tasks(mode))
-    # the other seeds: their own SOM data and maps, the three learning runs and the learnt
-    # controllers' long evaluations (the random controllers and the transfer tests stay with
-    # the first seed); key ("seed", s, *key) runs key with seed s
-    primary = {k: (d, c) for k, d, c in out}
-    keep = {("som_data", p) for p in PEGS} | {("som", p) for p in PEGS} | {
-        ("learn", n) for n in SEED_RUNS}
-    keep |= {k for k in primary if k[0] == "eval" and k[1] in SEED_EVALS}
-    for s in range(1, sc.n_seeds):
-        for k in sorted(keep):
-            d, c = primary[k]
-            out.append((("seed", s, *k), tuple(("seed", s, *dk) for dk in d), c))
-    return out
 
 
 #: the learning runs and learnt evaluations repeated over seeds (Scale.n_seeds)

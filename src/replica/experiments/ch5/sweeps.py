@@ -3,6 +3,8 @@ varied over seeds, on the chapter's random streams, as one task graph."""
 
 from __future__ import annotations
 
+import functools
+
 import pandas as pd
 
 from replica._validation import check_seed
@@ -10,15 +12,18 @@ from replica.agent import (
     PEG_ACTIONS,
     QLearner,
 )
+from replica.experiments import graph as runner
 from replica.experiments.ch5.analysis import success_per_block
-from replica.experiments.ch5.graph import _execute
+from replica.experiments.ch5.graph import cache_location, cache_task, require_sources
 from replica.experiments.ch5.runs import (
     LEARNER,
     PEGS,
     TIMEOUT_TERMINAL,
     _learn,
     _n_learning,
+    _som_data_task,
     _som_tag,
+    _som_task,
     _tag,
     _timeout,
     cache_dir,
@@ -111,14 +116,20 @@ def sweep(peg: str, param: str, values, *, seeds=range(3), trials: int | None = 
         QLearner(2, 2, **_sweep_setup(param, v)[0])
     timeout = _timeout(sc, peg)
     cost = n * timeout
+    where = cache_location()
     graph: dict = {}
     for s in seeds:
         data, som = ("seed", s, "som_data", peg), ("seed", s, "som", peg)
-        graph[data] = ((), cost + 2.0)
-        graph[som] = ((data,), cost + 1.0)
+        graph[data] = cache_task(_som_data_task, (peg, mode, s), cost=cost + 2.0,
+                                 group="som_data", where=where)
+        graph[som] = cache_task(_som_task, (peg, mode, s), deps=(data,), cost=cost + 1.0,
+                                group="som", where=where)
         for v in values:
-            graph[("seed", s, "sweep", peg, param, v, n)] = ((som,), cost)
-    _execute(graph, mode, 0, workers, progress, scheduler, f"sweep {peg} {param}")
+            graph[("seed", s, "sweep", peg, param, v, n)] = cache_task(
+                _sweep_task, (peg, param, v, n, mode, s), deps=(som,), cost=cost,
+                group="sweep", where=where)
+    runner.run(graph, workers=workers, scheduler=scheduler, progress=progress,
+               desc=f"sweep {peg} {param}", check=functools.partial(require_sources, where[1]))
     rows = []
     for s in seeds:
         for v in values:

@@ -34,7 +34,7 @@ from replica.experiments.ch5_diagnostics.sensing import (
 
 __all__ = ["Scale", "SCALES", "VARIANTS", "scale", "variant_samples", "variant_perception",
            "information_table", "oracle_log", "oracle_rates", "markov_run", "ablation_run",
-           "ablation_table", "torque_maps", "tasks", "run_task", "success_by_start",
+           "ablation_table", "torque_maps", "tasks", "success_by_start",
            "learnt_vs_random"]
 
 
@@ -304,37 +304,35 @@ def _computation_key() -> str:
                            _CACHED_CODE)
 
 
-def tasks(mode: str) -> list[tuple]:
-    """The diagnostics' cached computations as tasks of the chapter's graph
-    (:func:`replica.experiments.ch5.tasks`): ``(key, dependencies, cost)``, keys starting
-    with ``"diag"``, the cost in simulated seconds (failed trials at their timeout)."""
+def tasks(mode: str, seed: int = 0) -> dict:
+    """The diagnostics' cached computations as tasks of the book's runner
+    (:mod:`replica.experiments.graph`), ``{key: Task}``: keys starting with ``"diag"``, the
+    cost in simulated seconds (failed trials at their timeout), with the chapter 5 tasks they
+    read (the square's and the triangle's maps, from
+    :func:`replica.experiments.ch5.tasks`)."""
+    from replica.experiments import ch5
+    from replica.experiments.graph import plan
+
     sc = scale(mode)
-    out = []
+    where = ch5.cache_location()
+    own = {}
     for peg in ("cylinder", "square", "triangle"):
         for v in VARIANTS:
-            out.append((("diag", "samples", peg, v), (), sc.info_trials * 20.0 * 0.9))
-        out.append((("diag", "oracle", peg), (), sc.oracle_trials * 15.0))
+            own[("diag", "samples", peg, v)] = (variant_samples, (peg, v), (),
+                                                sc.info_trials * 20.0 * 0.9)
+        own[("diag", "oracle", peg)] = (oracle_log, (peg,), (), sc.oracle_trials * 15.0)
     for peg in ("square", "triangle"):
-        out.append((("diag", "markov", peg), (), sc.markov_trials * 30.0 * 0.6))
+        own[("diag", "markov", peg)] = (markov_run, (peg,), (), sc.markov_trials * 30.0 * 0.6)
         for name in ABLATIONS:
-            out.append((("diag", "ablation", peg, name), (("som", peg),),
-                        sc.markov_trials * 30.0 * 0.9))
+            own[("diag", "ablation", peg, name)] = (ablation_run, (peg, name), (("som", peg),),
+                                                    sc.markov_trials * 30.0 * 0.9)
+    upstream = ch5.tasks(mode, seed)
+    out = {k: upstream[k] for k in plan(upstream, only=[("som", p) for p in ("square",
+                                                                              "triangle")])}
+    for k, (fn, args, deps, cost) in own.items():
+        out[k] = ch5.cache_task(fn, (*args, mode, seed), deps=deps, cost=cost,
+                                group=f"diag {k[1]}", where=where)
     return out
-
-
-def run_task(key, mode: str, seed: int = 0) -> None:
-    """Compute (or find in the cache) the diagnostic of a key of :func:`tasks`."""
-    what, *args = key[1:]
-    if what == "samples":
-        variant_samples(*args, mode, seed)
-    elif what == "oracle":
-        oracle_log(*args, mode, seed)
-    elif what == "markov":
-        markov_run(*args, mode, seed)
-    elif what == "ablation":
-        ablation_run(*args, mode, seed)
-    else:
-        raise ValueError(f"unknown diagnostics task {key!r}")
 
 
 def success_by_start(log: pd.DataFrame, column: str, edges, block: int) -> pd.DataFrame:

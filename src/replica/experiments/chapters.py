@@ -1,0 +1,79 @@
+"""The chapters that declare task graphs, and their composition into one graph.
+
+Each module named in :data:`CHAPTERS` exposes ``tasks(mode, seed) -> {key: Task}`` (the
+tasks of :mod:`replica.experiments.graph`), with the tasks of other chapters it reads taken
+from their own public declaration. :func:`tasks` merges the declarations of the chapters asked
+for into one graph and :func:`run` runs it, so that the book's reproduce runs chapters 5 and 6
+as one graph, each task once, the longest chain first. Chapters 3 and 4 run their seed loops
+inside their notebooks (:func:`replica.experiments.map_tasks`) and declare no graph.
+
+To add a task to a chapter, edit only that chapter's ``tasks``; to add a chapter, give its
+module a ``tasks(mode, seed)`` and name it here.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+
+import pandas as pd
+
+from replica.experiments import graph
+
+__all__ = ["CHAPTERS", "tasks", "run", "critical_path"]
+
+#: the book's chapters (as the notebooks are named, ``ch05``) and the modules that declare
+#: their tasks
+CHAPTERS = {
+    "ch05": ("replica.experiments.ch5", "replica.experiments.ch5_diagnostics"),
+    "ch06": ("replica.experiments.ch6",),
+}
+
+
+def _chapters(chapters) -> list[str]:
+    if isinstance(chapters, str):
+        chapters = [chapters]
+    chapters = list(chapters)
+    bad = [c for c in chapters if c not in CHAPTERS]
+    if bad:
+        raise ValueError(f"no task graph for chapter(s) {bad}; the chapters with one are "
+                         f"{sorted(CHAPTERS)}")
+    return chapters
+
+
+def tasks(chapters, mode: str, seed: int = 0) -> dict:
+    """One graph of the tasks of ``chapters`` (a name such as ``"ch05"`` or a list of names)
+    in ``mode``: the union of their modules' declarations. A key two declarations give
+    different tasks is a ValueError (the same task read by two chapters is one task)."""
+    out: dict = {}
+    for ch in _chapters(chapters):
+        for name in CHAPTERS[ch]:
+            for key, task in importlib.import_module(name).tasks(mode, seed).items():
+                if key in out and out[key] != task:
+                    raise ValueError(f"{name} declares the task {graph.task_name(key)!r} "
+                                     "differently from another chapter")
+                out[key] = task
+    return out
+
+
+def critical_path(chapters, mode: str = "full", seed: int = 0) -> pd.DataFrame:
+    """The longest chain of tasks of the run of ``chapters`` (:func:`graph.critical_path`)."""
+    return graph.critical_path(tasks(chapters, mode, seed))
+
+
+def run(chapters, mode: str, seed: int = 0, *, workers: int = 2, scheduler: str | None = None,
+        progress: bool = True, only=None) -> pd.DataFrame:
+    """Run the tasks of ``chapters`` as one graph with the book's runner
+    (:func:`replica.experiments.graph.run`: a LocalCluster of ``workers`` processes, this
+    process with ``workers=1``, or the cluster at ``scheduler``; progress per task). The
+    workers must run the package sources of this process (checked). Returns the table of tasks
+    run, also written as ``run_<chapters>_s<seed>.csv`` beside chapter 5's cache (the run's
+    log, not a result)."""
+    from replica.experiments import ch5
+
+    chosen = _chapters(chapters)
+    graph_tasks = tasks(chosen, mode, seed)
+    return graph.run(graph_tasks, only=only, workers=workers, scheduler=scheduler,
+                     progress=progress, desc=f"{'+'.join(chosen)} {mode}",
+                     check=functools.partial(ch5.require_sources, ch5.cache_location()[1]),
+                     log=ch5.cache_dir(mode) / f"run_{'+'.join(chosen)}_s{seed}.csv")

@@ -1,0 +1,381 @@
+"""One runner for the book's task graphs: it builds and runs any set of tasks, in this
+process, on a local Dask cluster or on a running scheduler, and knows nothing about chapters.
+
+A chapter declares its work as ``tasks(mode, seed) -> {key: Task}`` in its own module
+(:mod:`replica.experiments.chapters` lists the chapters that do); a :class:`Task` is a call
+``fn(*args)`` that computes one cached result, the keys of the tasks it reads, and a rough cost
+that schedules the longest chains first. The cache is the source of truth: a task reads its
+inputs from it and writes its result there, and a finished task finds its result and returns
+at once, so a run that was interrupted resumes where it stopped. :func:`run` returns the table
+of tasks run (the run's log) and can write it as CSV.
+
+Example, a toy graph run in this process::
+
+    >>> from replica.experiments.graph import Task, run
+    >>> graph = {("a",): Task(print, ("a",)), ("b",): Task(print, ("b",), deps=(("a",),))}
+    >>> list(run(graph, workers=1, progress=False).task)
+    a
+    b
+    ['a', 'b']
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+import os
+import time
+from collections import Counter
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from replica.experiments import scheduler_address
+
+__all__ = ["Task", "task_name", "plan", "critical_path", "run"]
+
+
+@dataclass(frozen=True)
+class Task:
+    """One computation of a graph: ``fn(*args)``, run after the tasks whose keys are in
+    ``deps``.
+
+    ``fn`` must be importable by name (a module-level function) so that a worker process can
+    run it; what it returns is not kept (it writes its result to a cache). ``cost`` is a rough
+    estimate of its work in any unit shared by the graph (the chapters use simulated seconds);
+    the runner starts first the task that unlocks the longest chain of work. ``group`` names
+    the kind of task in the progress bar's counts (default: the key's first item)."""
+
+    fn: Callable
+    args: tuple = ()
+    deps: tuple = ()
+    cost: float = 1.0
+    group: str | None = None
+
+    def __post_init__(self):
+        if not callable(self.fn):
+            raise TypeError(f"Task.fn must be callable, got {self.fn!r}")
+        for name in ("args", "deps"):
+            if not isinstance(getattr(self, name), tuple):
+                raise TypeError(f"Task.{name} must be a tuple, got "
+                                f"{type(getattr(self, name)).__name__} {getattr(self, name)!r}")
+        for d in self.deps:
+            try:
+                hash(d)
+            except TypeError:
+                raise TypeError(f"Task.deps must hold task keys (hashable), got {d!r}") from None
+        if (isinstance(self.cost, bool) or not isinstance(self.cost, int | float)
+                or not math.isfinite(self.cost) or self.cost < 0):
+            raise ValueError(f"Task.cost must be a finite number >= 0, got {self.cost!r}")
+        if self.group is not None and not isinstance(self.group, str):
+            raise TypeError(f"Task.group must be a string or None, got {self.group!r}")
+
+
+def task_name(key) -> str:
+    """A task's name in the run's table and progress bar: its key's items joined by slashes
+    (``("som", "cylinder")`` -> ``"som/cylinder"``)."""
+    return "/".join(map(str, key)) if isinstance(key, tuple) else str(key)
+
+
+def _group(key, task: Task) -> str:
+    if task.group is not None:
+        return task.group
+    return str(key[0]) if isinstance(key, tuple) and key else str(key)
+
+
+def _check_tasks(tasks) -> dict:
+    if not isinstance(tasks, Mapping):
+        raise TypeError(f"tasks must be a mapping of keys to Task, got {type(tasks).__name__}")
+    for k, t in tasks.items():
+        if not isinstance(t, Task):
+            raise TypeError(f"the task {task_name(k)!r} is a {type(t).__name__}, not a Task")
+    missing = sorted({task_name(d) for t in tasks.values() for d in t.deps} -
+                     {task_name(k) for k in tasks})
+    if missing:
+        raise ValueError(f"tasks depend on tasks that are not in the graph: {missing}")
+    return dict(tasks)
+
+
+def plan(tasks: Mapping, only=None) -> dict:
+    """The order and priorities of a run of ``tasks``: ``{key: (deps, priority)}``, every task
+    after its dependencies.
+
+    ``only`` keeps the given tasks (keys, or names as :func:`task_name` writes them, such as
+    ``"som/cylinder"``) and every task they depend on. A task's priority is its cost plus
+    that of the longest chain of tasks waiting on it (higher goes first), so that a cheap
+    task that unlocks a long chain goes first. A cycle is a ValueError naming a task on it."""
+    todo = _check_tasks(tasks)
+    if only is not None:
+        if isinstance(only, str | bytes):
+            raise TypeError(f"only must be an iterable of task keys or names, got the string "
+                            f"{only!r}")
+        names = {task_name(k): k for k in todo}
+        wanted = []
+        for item in only:
+            k = names.get(item) if isinstance(item, str) else item
+            try:
+                known = k in todo
+            except TypeError:
+                known = False
+            if not known:
+                some = ", ".join(repr(n) for n in list(names)[:3])
+                raise ValueError(f"unknown task {item!r} in only; the graph's tasks are named "
+                                 f"like {some}")
+            wanted.append(k)
+        keep: set = set()
+        while wanted:
+            k = wanted.pop()
+            if k not in keep:
+                keep.add(k)
+                wanted.extend(todo[k].deps)
+        todo = {k: v for k, v in todo.items() if k in keep}
+    after: dict = {k: [] for k in todo}
+    for k, t in todo.items():
+        for d in t.deps:
+            after[d].append(k)
+    rank: dict = {}
+    order: list = []
+    state: dict = {}
+
+    def visit(k):                       # depth first, in the graph's own order
+        stack = [(k, iter(todo[k].deps))]
+        state[k] = "open"
+        while stack:
+            node, deps = stack[-1]
+            for d in deps:
+                if state.get(d) == "open":
+                    raise ValueError(f"the task graph has a cycle through {task_name(d)!r}")
+                if d not in state:
+                    state[d] = "open"
+                    stack.append((d, iter(todo[d].deps)))
+                    break
+            else:
+                stack.pop()
+                state[node] = "done"
+                order.append(node)
+
+    for k in todo:
+        if k not in state:
+            visit(k)
+    for k in reversed(order):           # every task waiting on k comes later in order
+        rank[k] = float(todo[k].cost) + max((rank[j] for j in after[k]), default=0.0)
+    return {k: (todo[k].deps, rank[k]) for k in order}
+
+
+def critical_path(tasks: Mapping, only=None) -> pd.DataFrame:
+    """The longest chain of a run of ``tasks``: the tasks one after another that bound the run
+    however many workers it has, each with its cost (``cost_s``, in the tasks' unit) and the
+    chain's total so far (``total_s``)."""
+    graph = plan(tasks, only)
+    if not graph:
+        return pd.DataFrame(columns=["task", "cost_s", "total_s"])
+    after: dict = {k: [] for k in graph}
+    for k, (deps, _) in graph.items():
+        for d in deps:
+            after[d].append(k)
+    roots = [k for k, (d, _) in graph.items() if not d]
+    k = max(roots, key=lambda r: graph[r][1])
+    rows = []
+    while k is not None:
+        nxt = max(after[k], key=lambda j: graph[j][1], default=None)
+        rest = graph[nxt][1] if nxt is not None else 0.0
+        rows.append({"task": task_name(k), "cost_s": graph[k][1] - rest})
+        k = nxt
+    out = pd.DataFrame(rows)
+    out["total_s"] = out["cost_s"].cumsum()
+    return out
+
+
+def _call(fn, args, *upstream) -> float:
+    """A task's work in a worker: ``fn(*args)``; its wall time. ``upstream`` holds the results
+    of the task's dependencies, passed only so that the scheduler runs those first."""
+    t0 = time.time()
+    fn(*args)
+    return time.time() - t0
+
+
+class _Progress:
+    """The run's progress: one bar over the tasks, with the counts done per group and the
+    task that finished last."""
+
+    def __init__(self, graph, tasks, desc, enabled):
+        self.total = Counter(_group(k, tasks[k]) for k in graph)
+        self.done: Counter = Counter()
+        self.text = ""
+        self.bar = None
+        if enabled:
+            from tqdm.auto import tqdm
+            self.bar = tqdm(total=len(graph), desc=desc, unit="task")
+
+    def update(self, group, name):
+        self.done[group] += 1
+        # the groups under way, with their counts, then the task just done
+        counts = ", ".join(f"{g} {self.done[g]}/{n}" for g, n in self.total.items()
+                           if 0 < self.done[g] < n)
+        self.text = f"{counts}; done {name}" if counts else f"done {name}"
+        if self.bar is not None:
+            self.bar.set_postfix_str(self.text, refresh=False)
+            self.bar.update(1)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run(tasks: Mapping, *, only=None, workers: int = 2, scheduler: str | None = None,
+        progress: bool = True, desc: str = "tasks", check: Callable | None = None,
+        log: str | os.PathLike | None = None) -> pd.DataFrame:
+    """Run a graph of tasks (``{key: Task}``), each after its dependencies, the longest chain
+    first (:func:`plan`; ``only`` runs some tasks and what they depend on).
+
+    Where the tasks run:
+
+    * ``scheduler=None`` (the default) and no ``$REPLICA_SCHEDULER``: on a
+      ``distributed.LocalCluster`` of ``workers`` processes with one thread each, started and
+      closed here; ``workers=1`` runs them in this process with Dask's synchronous scheduler.
+      (With worker processes, a script that calls this needs the
+      ``if __name__ == "__main__":`` guard.)
+    * ``scheduler="synchronous"``: in this process.
+    * ``scheduler="tcp://host:8786"`` (or ``$REPLICA_SCHEDULER`` when ``scheduler`` is None):
+      on the workers of that running cluster, which is left running; ``workers`` is not used.
+
+    ``check``, a module-level function, runs on every worker before any task (``client.run``);
+    an error it raises stops the run before it starts (the chapters check that the workers
+    run the same package sources). With a cluster, its dashboard address is logged (logger
+    ``replica.experiments``, level INFO). A progress bar (``desc``) counts the tasks done, per
+    group, and names the last one.
+
+    Returns the table of tasks run (``task``, ``group``, ``wall_s``, ``finished_s`` from the
+    start), written to ``log`` as CSV when given (the run's log, not a result). A failing task
+    stops the run: the tasks not yet done are cancelled and a RuntimeError names the task that
+    failed."""
+    graph = plan(tasks, only)
+    if isinstance(workers, bool) or not (isinstance(workers, int) and workers >= 1):
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    if check is not None and not callable(check):
+        raise TypeError(f"check must be callable or None, got {check!r}")
+    origin = "scheduler"
+    if scheduler is None and os.environ.get("REPLICA_SCHEDULER"):
+        scheduler, origin = os.environ["REPLICA_SCHEDULER"], "$REPLICA_SCHEDULER"
+    if scheduler is not None and scheduler != "synchronous":
+        try:
+            scheduler = scheduler_address(scheduler)
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"{origin} must be None (a local cluster), 'synchronous' or a "
+                            f"scheduler address such as 'tcp://node01:8786', got "
+                            f"{scheduler!r}") from None
+    from dask.base import tokenize
+
+    token = tokenize(sorted((task_name(k), tasks[k].fn.__module__,
+                             tasks[k].fn.__qualname__, repr(tasks[k].args)) for k in graph))[:8]
+    names = {k: f"{task_name(k)}-{token}" for k in graph}
+    rows: list = []
+    t0 = time.time()
+    bar = _Progress(graph, tasks, desc, progress)
+
+    def finish(key, wall):
+        group = _group(key, tasks[key])
+        rows.append({"task": task_name(key), "group": group, "wall_s": wall,
+                     "finished_s": time.time() - t0})
+        bar.update(group, task_name(key))
+
+    try:
+        if scheduler == "synchronous" or (scheduler is None and workers == 1):
+            _run_synchronous(graph, tasks, names, finish)
+        else:
+            _run_on_cluster(graph, tasks, names, finish, scheduler, workers, desc, check)
+    finally:
+        bar.close()
+    table = pd.DataFrame(rows, columns=["task", "group", "wall_s", "finished_s"])
+    if log is not None:
+        path = Path(log)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        table.to_csv(path, index=False)
+    return table
+
+
+def _run_synchronous(graph, tasks, names, finish) -> None:
+    """The graph in this process, with Dask's synchronous scheduler."""
+    import dask
+    from dask.callbacks import Callback
+
+    nodes: dict = {}
+    for k, (deps, _) in graph.items():
+        t = tasks[k]
+        nodes[k] = dask.delayed(_call, pure=False)(t.fn, t.args, *(nodes[d] for d in deps),
+                                                   dask_key_name=names[k])
+    task_of = {v: k for k, v in names.items()}
+    running: list = []
+
+    def pretask(key, dsk, state):
+        running[:] = [key]
+
+    def posttask(key, result, dsk, state, worker_id):
+        finish(task_of[key], result)
+
+    try:
+        with Callback(pretask=pretask, posttask=posttask):
+            dask.compute(*nodes.values(), scheduler="synchronous", optimize_graph=False)
+    except Exception as exc:
+        failed = task_of.get(running[0]) if running else None
+        if failed is None:
+            raise
+        raise RuntimeError(f"task {task_name(failed)} failed: {exc!r}") from exc
+
+
+def _run_on_cluster(graph, tasks, names, finish, address, workers, desc, check) -> None:
+    """The graph on a Dask cluster: a local one of ``workers`` processes (``address`` None;
+    closed at the end, also after an error or an interruption) or the running one at
+    ``address`` (left running; this run's tasks are cancelled if it stops)."""
+    from distributed import Client, LocalCluster, as_completed
+
+    with contextlib.ExitStack() as stack:
+        if address is None:
+            cluster = stack.enter_context(LocalCluster(n_workers=workers, threads_per_worker=1,
+                                                       processes=True, dashboard_address=":0"))
+            client = stack.enter_context(Client(cluster))
+        else:
+            try:
+                client = stack.enter_context(Client(address))
+            except OSError as exc:
+                raise OSError(f"no Dask scheduler answers at {address}: {exc}") from exc
+        logging.getLogger("replica.experiments").info("%s: Dask dashboard at %s", desc,
+                                                      client.dashboard_link)
+        if check is not None:
+            try:
+                client.run(check)
+            except Exception as exc:
+                raise RuntimeError(f"the Dask workers fail the graph's check "
+                                   f"{getattr(check, '__name__', check)!r}: {exc}") from exc
+        futures: dict = {}
+        for k, (deps, priority) in graph.items():
+            t = tasks[k]
+            futures[k] = client.submit(_call, t.fn, t.args, *(futures[d] for d in deps),
+                                       key=names[k], priority=priority, pure=False)
+        task_of = {v: k for k, v in names.items()}
+        try:
+            for fut in as_completed(list(futures.values())):
+                if fut.status == "finished":
+                    finish(task_of[fut.key], fut.result())
+                    continue
+                failed = _failed_first(task_of[fut.key], graph, futures)
+                try:
+                    futures[failed].result()
+                except Exception as exc:
+                    raise RuntimeError(f"task {task_name(failed)} failed: {exc!r}") from exc
+                raise RuntimeError(f"task {task_name(failed)} ended as "
+                                   f"{futures[failed].status!r} on the cluster")
+        except BaseException:
+            client.cancel(list(futures.values()))
+            raise
+
+
+def _failed_first(key, graph, futures):
+    """The task upstream of ``key`` (or ``key`` itself) whose failure failed ``key``."""
+    for d in graph[key][0]:
+        if futures[d].status == "error":
+            return _failed_first(d, graph, futures)
+    return key
