@@ -81,11 +81,15 @@ def test_results_do_not_depend_on_the_scheduler(tmp_path, monkeypatch, one_worke
 
 
 def _broken_som_data(root, peg="triangle"):
-    """A damaged SOM data file in the cache under ``root``: the SOM task that reads it fails."""
+    """A SOM data file in the cache under ``root`` that is whole (its hash recorded) but holds
+    no array: the SOM task that reads it fails."""
+    from replica.experiments import cache
+
     folder = root / "ch5" / "smoke" / ch5._source_hash()
     folder.mkdir(parents=True)
     sc = ch5.scale("smoke")
     (folder / f"som_data_{peg}_{ch5._som_data_tag(sc, peg)}_s0.npy").write_bytes(b"damaged")
+    assert len(cache.seal(folder)) == 1
 
 
 def test_a_failing_task_is_named(tmp_path, monkeypatch):

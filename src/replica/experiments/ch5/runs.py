@@ -26,7 +26,7 @@ from replica.agent import (
     run_trials,
     trial_streams,
 )
-from replica.experiments import pick_scale
+from replica.experiments import cache, pick_scale
 from replica.learning.som import SOM, Phase
 
 __all__ = ["SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_HOLE_YAW_DEG", "PEGS", "Scale", "SCALES",
@@ -345,7 +345,7 @@ def _evaluations(sc: Scale) -> dict:
 def _som_data_task(peg, mode, seed, progress=False):
     sc = scale(mode)
     path = cache_dir(mode) / f"som_data_{peg}_{_som_data_tag(sc, peg)}_s{seed}.npy"
-    if path.is_file():
+    if cache.check(path):
         return path
     env = _env(peg, sc.som_trial_timeout)
     env.cell.record = True
@@ -373,10 +373,7 @@ def _som_data_task(peg, mode, seed, progress=False):
                 n += len(seg)
         k += 1
     X = np.concatenate(chunks)[:sc.som_vectors]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    np.save(path.with_suffix(".tmp.npy"), X)
-    os.replace(path.with_suffix(".tmp.npy"), path)
-    return path
+    return cache.write(path, lambda tmp: np.save(tmp, X))
 
 
 def som_data(peg: str, mode: str, seed: int = 0) -> np.ndarray:
@@ -393,7 +390,7 @@ def som_data(peg: str, mode: str, seed: int = 0) -> np.ndarray:
 def _som_task(peg, mode, seed, progress=False):
     sc = scale(mode)
     path = cache_dir(mode) / f"som_{peg}_{_som_tag(sc, peg)}_s{seed}.npz"
-    if path.is_file():
+    if cache.check(path):
         return path
     X = som_data(peg, mode, seed)
     center, spread = _som_scaling(X)
@@ -401,10 +398,8 @@ def _som_task(peg, mode, seed, progress=False):
               phases=[Phase(int(r), a, rad) for r, a, rad in sc.som_phases], order="shuffle",
               random_state=np.random.default_rng(_key(f"som_{peg}", seed))).fit(
                   (X - center) / spread)
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez(tmp, codebook=som.codebook_, center=center, scale=spread)
-    os.replace(tmp, path)
-    return path
+    return cache.write(path, lambda tmp: np.savez(tmp, codebook=som.codebook_, center=center,
+                                                  scale=spread))
 
 
 #: the input scaling of the chapter's maps: "raw" (torques in N m) or "standardised" (per

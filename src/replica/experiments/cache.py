@@ -1,0 +1,164 @@
+"""Cached result files that carry their content hash, checked on every read.
+
+A cached file ``f`` is written whole under a temporary name and moved into place, then its
+sha256 goes into ``f.sha256`` beside it (:func:`write`). :func:`check` reads it back: a file
+whose bytes no longer match its hash (truncated, overwritten or damaged from outside) is
+reported with a :class:`DamagedCacheWarning` and counts as absent, so the caller computes it
+again; a file without a hash is an error that says how to proceed, because the file may be
+the result of hours of work. The learning runs' checkpoints keep their hashes in their own
+manifest (:mod:`replica.agent.runner`).
+
+Caches made before files carried hashes are adopted with ``seal``, once, by someone who
+trusts them (every writer of this package moved whole files into place)::
+
+    python -m replica.experiments.cache seal build/cache/ch5/full/<source hash>
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import os
+import sys
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+
+__all__ = ["DamagedCacheWarning", "UnsealedCacheError", "digest_path", "write", "check",
+           "seal", "SEALED_SUFFIXES", "main"]
+
+#: the kinds of single cached files that carry a hash (the checkpoints have a manifest)
+SEALED_SUFFIXES = (".npy", ".npz")
+
+
+class DamagedCacheWarning(RuntimeWarning):
+    """A cached file's bytes differ from its recorded hash: it is computed again."""
+
+
+class UnsealedCacheError(RuntimeError):
+    """A cached file has no recorded hash: it is neither used nor overwritten unasked."""
+
+
+def digest_path(path: str | os.PathLike) -> Path:
+    """Where the hash of the cached file ``path`` is kept: ``<path>.sha256``."""
+    path = Path(path)
+    return path.with_name(path.name + ".sha256")
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _put(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write(path: str | os.PathLike, writer: Callable[[Path], object]) -> Path:
+    """Write a cached file: ``writer(tmp)`` writes it under a temporary name with the same
+    suffix, which is then moved to ``path``, and its hash is recorded (:func:`digest_path`).
+    An interruption leaves the file as it was (absent, or its old bytes, which then differ
+    from the new hash and are computed again), never part of a file under ``path`` and never
+    a file without its hash. Returns ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f"{path.stem}.tmp{path.suffix}")
+    tmp.unlink(missing_ok=True)                 # what an interrupted write left
+    writer(tmp)
+    if not tmp.is_file():
+        raise RuntimeError(f"the writer of {path} wrote nothing at {tmp}")
+    # the hash goes first: an interruption before the move leaves the hash of bytes that are
+    # not there (the file is absent, or differs and is computed again), never a file without
+    # its hash
+    _put(digest_path(path), _sha256(tmp) + "\n")
+    os.replace(tmp, path)
+    return path
+
+
+def check(path: str | os.PathLike) -> bool:
+    """Whether the cached file ``path`` is there and whole: True when its bytes match its
+    recorded hash; False when there is no file, or when the bytes differ from the hash (a
+    :class:`DamagedCacheWarning` names the file, and the caller computes it again). A file
+    with no hash raises :class:`UnsealedCacheError`, which says how to adopt or drop it."""
+    path = Path(path)
+    if not path.is_file():
+        return False
+    dp = digest_path(path)
+    if not dp.is_file():
+        raise UnsealedCacheError(
+            f"the cached file {path} has no recorded hash ({dp.name}): it was written before "
+            "cached files carried hashes, or by something else than this package. If you "
+            f"trust it, run `python -m replica.experiments.cache seal {path.parent}`; "
+            "otherwise delete it, and it is computed again")
+    recorded = dp.read_text().strip()
+    found = _sha256(path)
+    if found != recorded:
+        warnings.warn(f"the cached file {path} is damaged (its sha256 {found[:12]}... differs "
+                      f"from the recorded {recorded[:12]}...): computing it again",
+                      DamagedCacheWarning, stacklevel=2)
+        return False
+    return True
+
+
+def _cached_files(folder: Path, suffixes=SEALED_SUFFIXES) -> list[Path]:
+    return [p for p in sorted(folder.iterdir())
+            if p.is_file() and p.suffix in suffixes and ".tmp" not in p.suffixes]
+
+
+def seal(folder: str | os.PathLike, suffixes=SEALED_SUFFIXES) -> list[Path]:
+    """Record the hash of every file in ``folder`` (not its subfolders: the checkpoints there
+    have their own manifests) with one of ``suffixes`` that has none, adopting a cache made
+    before files carried hashes; returns the files sealed. Files that have a hash are left
+    alone (:func:`check` them instead)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"no cache folder at {folder}")
+    done = []
+    for p in _cached_files(folder, suffixes):
+        if not digest_path(p).is_file():
+            _put(digest_path(p), _sha256(p) + "\n")
+            done.append(p)
+    return done
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m replica.experiments.cache",
+                                     description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("seal", help="record the hashes of a cache folder's unhashed files")
+    p.add_argument("folder", type=Path)
+    p = sub.add_parser("check", help="check every hashed file of a cache folder")
+    p.add_argument("folder", type=Path)
+    ns = parser.parse_args(argv)
+    if not ns.folder.is_dir():
+        parser.error(f"no cache folder at {ns.folder}")
+    if ns.command == "seal":
+        done = seal(ns.folder)
+        print(f"sealed {len(done)} file(s) under {ns.folder}")
+        return 0
+    bad = unsealed = 0
+    files = _cached_files(ns.folder)
+    for f in files:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DamagedCacheWarning)
+                ok = check(f)
+        except UnsealedCacheError:
+            unsealed += 1
+            print(f"no hash: {f}")
+            continue
+        if not ok:
+            bad += 1
+            print(f"damaged: {f}")
+    print(f"{len(files)} file(s): {bad} damaged, {unsealed} without a hash")
+    return 1 if bad or unsealed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

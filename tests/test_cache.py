@@ -1,0 +1,84 @@
+"""Cached files carry their content hash: a damaged one is computed again, an unhashed one is
+refused with what to do, and an interrupted write never leaves a file without its hash."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from replica.experiments import cache, ch5
+from replica.experiments.cache import DamagedCacheWarning, UnsealedCacheError
+
+
+def test_a_written_file_checks_and_a_changed_one_is_damaged(tmp_path):
+    path = cache.write(tmp_path / "sub" / "x.npy", lambda tmp: np.save(tmp, np.arange(5)))
+    assert path == tmp_path / "sub" / "x.npy" and cache.check(path)
+    assert cache.digest_path(path).read_text().strip() == cache._sha256(path)
+    assert sorted(p.name for p in path.parent.iterdir()) == ["x.npy", "x.npy.sha256"]
+    np.testing.assert_array_equal(np.load(path), np.arange(5))
+    path.write_bytes(path.read_bytes()[:-8])                       # truncated from outside
+    with pytest.warns(DamagedCacheWarning, match="x.npy is damaged"):
+        assert not cache.check(path)
+    assert not cache.check(tmp_path / "absent.npy")                # absent: compute it
+
+
+def test_a_file_without_a_hash_is_refused_until_sealed(tmp_path):
+    np.save(tmp_path / "old.npy", np.ones(3))
+    with pytest.raises(UnsealedCacheError, match="old.npy has no recorded hash.*seal"):
+        cache.check(tmp_path / "old.npy")
+    assert cache.seal(tmp_path) == [tmp_path / "old.npy"]
+    assert cache.check(tmp_path / "old.npy") and cache.seal(tmp_path) == []
+    (tmp_path / "ckpt-2").mkdir()                  # a checkpoint has its own manifest
+    np.save(tmp_path / "ckpt-2" / "policy.npy", np.ones(3))
+    assert cache.seal(tmp_path) == [] and cache.main(["check", str(tmp_path)]) == 0
+    with pytest.raises(FileNotFoundError, match="no cache folder"):
+        cache.seal(tmp_path / "nowhere")
+
+
+def test_an_interrupted_write_leaves_no_file_without_its_hash(tmp_path):
+    path = tmp_path / "x.npz"
+
+    def dies(tmp):
+        np.savez(tmp, a=np.ones(2))
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        cache.write(path, dies)
+    assert not path.exists() and not cache.check(path)
+    with pytest.raises(RuntimeError, match="wrote nothing"):
+        cache.write(path, lambda tmp: None)
+    # the hash is recorded before the move: a stop between the two leaves the old bytes under
+    # the new hash, which check reports and the caller recomputes
+    cache.write(path, lambda tmp: np.savez(tmp, a=np.zeros(2)))
+    old = path.read_bytes()
+    np.savez(tmp_path / "x.tmp.npz", a=np.ones(2))
+    cache._put(cache.digest_path(path), cache._sha256(tmp_path / "x.tmp.npz") + "\n")
+    assert path.read_bytes() == old
+    with pytest.warns(DamagedCacheWarning):
+        assert not cache.check(path)
+
+
+def test_the_chapters_maps_are_recomputed_when_damaged(tmp_path, monkeypatch):
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
+    path = ch5.runs._som_data_task("square", "smoke", 0)
+    good = path.read_bytes()
+    assert cache.check(path)
+    path.write_bytes(good[:100])
+    with pytest.warns(DamagedCacheWarning):
+        again = ch5.runs._som_data_task("square", "smoke", 0)
+    assert again == path and path.read_bytes() == good          # the same bytes, recomputed
+    cache.digest_path(path).unlink()
+    with pytest.raises(UnsealedCacheError):
+        ch5.som_data("square", "smoke", 0)
+
+
+def test_the_command_line_seals_and_checks(tmp_path, capsys):
+    np.save(tmp_path / "a.npy", np.ones(2))
+    assert cache.main(["check", str(tmp_path)]) == 1
+    assert "no hash" in capsys.readouterr().out
+    assert cache.main(["seal", str(tmp_path)]) == 0
+    assert "sealed 1 file(s)" in capsys.readouterr().out
+    assert cache.main(["check", str(tmp_path)]) == 0
+    (tmp_path / "a.npy").write_bytes(b"x")
+    assert cache.main(["check", str(tmp_path)]) == 1
+    assert "damaged:" in capsys.readouterr().out
