@@ -590,8 +590,8 @@ ch5_cell.in_reader_units(memory_summary,
 # a uniform pressure has no Mz, so the yaw sign there is what the support's shape tells.
 
 # %%
-spread = {peg: diag.spread_summary(diag.reading_spread(peg, diag.scale(mode).spread_poses, 3,
-                                                       seed=seed), peg)
+spread = {peg: diag.spread_summary(diag.reading_spread(peg, diag.scale(mode).spread_poses,
+                                                       diag.SPREAD_STREAMS, seed=seed), peg)
           for peg in ch5.PEGS}
 spread = pd.DataFrame(spread).T
 spread[["within_pose", "pose_mean"]] *= 1e3

@@ -82,3 +82,30 @@ def test_the_command_line_seals_and_checks(tmp_path, capsys):
     (tmp_path / "a.npy").write_bytes(b"x")
     assert cache.main(["check", str(tmp_path)]) == 1
     assert "damaged:" in capsys.readouterr().out
+
+
+def test_a_memoized_computation_is_read_back_not_recomputed(tmp_path, monkeypatch):
+    from replica.experiments import ch5_cell
+
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path))
+    job = (0.0, 4e-4, 2, 5.0, 0)
+    path = ch5_cell._capture_task.memo_path(job)
+    assert path.is_relative_to(tmp_path / "ch5" / "memo") and not path.exists()
+    first = ch5_cell._capture_task(job)
+    assert cache.check(path) and len(first) == 2
+
+    def no_cell(*args, **kwargs):
+        raise AssertionError("recomputed")
+
+    monkeypatch.setattr(ch5_cell, "PegInHoleEnv", no_cell)
+    assert ch5_cell._capture_task(job) == first                  # read back
+    assert ch5_cell._capture_task.memo_path((0.0, 4e-4, 3, 5.0, 0)) != path
+    with pytest.raises(AssertionError, match="recomputed"):
+        ch5_cell._capture_task((0.0, 4e-4, 3, 5.0, 0))
+    # an argument given by position or by name, or left to its default, is the same key
+    from replica.experiments import ch5_diagnostics as D
+    a = D.reading_spread.memo_path("square", 3, 2, seed=0)
+    assert a == D.reading_spread.memo_path("square", n_poses=3, n_streams=2, seed=0)
+    assert a != D.reading_spread.memo_path("square", 3, 2, seed=1)
+    assert ch5_cell.correlation_survey.memo_path("smoke", 0) == \
+        ch5_cell.correlation_survey.memo_path(mode="smoke")

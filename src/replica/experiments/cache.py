@@ -27,8 +27,9 @@ from pathlib import Path
 __all__ = ["DamagedCacheWarning", "UnsealedCacheError", "digest_path", "write", "check",
            "seal", "SEALED_SUFFIXES", "main"]
 
-#: the kinds of single cached files that carry a hash (the checkpoints have a manifest)
-SEALED_SUFFIXES = (".npy", ".npz")
+#: the kinds of single cached files that carry a hash (the checkpoints have a manifest; .pkl:
+#: the values of memoized notebook computations)
+SEALED_SUFFIXES = (".npy", ".npz", ".pkl")
 
 
 class DamagedCacheWarning(RuntimeWarning):

@@ -18,6 +18,7 @@ from scipy import signal
 
 from replica.agent import offset_octant
 from replica.experiments import pick_scale
+from replica.experiments.ch5.graph import cache_location, cache_task, memoized
 from replica.tasks.zebra import (
     EQ_5_1,
     KGF,
@@ -32,7 +33,8 @@ from replica.tasks.zebra import (
 __all__ = ["Scale", "SCALES", "scale", "towards_hole_policy", "typical_insertion",
            "contact_correlations", "correlation_survey", "spectra", "eq_5_1_table",
            "filter_comparison", "kinematic_frames", "render_views", "capture_sensitivity",
-           "CHANNELS", "CAPTURE_EDGES", "CAPTURE_GAINS", "READER_UNITS", "in_reader_units"]
+           "CHANNELS", "CAPTURE_EDGES", "CAPTURE_GAINS", "READER_UNITS", "in_reader_units",
+           "tasks"]
 
 CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 
@@ -153,9 +155,11 @@ def contact_correlations(df: pd.DataFrame) -> dict:
             "samples": int(sel.sum())}
 
 
+@memoized
 def correlation_survey(mode: str, seed: int = 0) -> pd.DataFrame:
     """The same correlations over random-policy trials from random starts, for each peg:
-    one row per (peg, trial)."""
+    one row per (peg, trial). Cached (:func:`~replica.experiments.ch5.memoized`); a task of
+    the chapter's graph (:func:`tasks`)."""
     sc = scale(mode)
     rows = []
     for peg in PEGS:
@@ -181,6 +185,7 @@ def correlation_survey(mode: str, seed: int = 0) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+@memoized
 def _capture_task(job):
     from replica.tasks.zebra import ControlParams
     edge, gain, trials, timeout, seed = job
@@ -199,19 +204,44 @@ def _capture_task(job):
     return rows
 
 
+def _capture_jobs(mode, seed, timeout=20.0) -> list[tuple]:
+    sc = scale(mode)
+    return [(e, g, sc.capture_trials, timeout, seed) for e in CAPTURE_EDGES
+            for g in CAPTURE_GAINS]
+
+
+def tasks(mode: str, seed: int = 0) -> dict:
+    """The cell's measurements as tasks of the book's runner (:mod:`replica.experiments.graph`),
+    ``{key: Task}``: the correlation survey, ``("cell", "survey")``, and one capture
+    configuration of :func:`capture_sensitivity` per ``("cell", "capture", edge, gain)``;
+    cost in simulated seconds (failed trials at their timeout)."""
+    sc = scale(mode)
+    where = cache_location()
+    out = {("cell", "survey"): cache_task(correlation_survey, (mode, seed), group="cell",
+                                          cost=3 * sc.survey_trials * sc.survey_timeout,
+                                          where=where)}
+    for job in _capture_jobs(mode, seed):
+        out[("cell", "capture", job[0], job[1])] = cache_task(
+            _capture_task, (job,), cost=0.8 * job[2] * job[3], group="cell", where=where)
+    return out
+
+
 def capture_sensitivity(mode: str, seed: int = 0, timeout: float = 20.0,
                         workers: int = 2) -> pd.DataFrame:
     """How often a random policy inserts the cylinder within ``timeout`` (s), over the grid
     of the peg's edge break and the tangential damping gain (:data:`CAPTURE_EDGES` x
     :data:`CAPTURE_GAINS`), the two estimates that set how far off the hole the simulated peg
     is still caught. One row per configuration: trials, successes (%) and the median time of
-    the successful trials (s). The same trial starts serve every configuration."""
-    from replica.experiments import map_tasks
+    the successful trials (s). The same trial starts serve every configuration. Each
+    configuration is cached, and a task of the chapter's graph (:func:`tasks`)."""
+    from replica.experiments import _workers, cache, map_tasks
 
-    sc = scale(mode)
-    grid = [(e, g) for e in CAPTURE_EDGES for g in CAPTURE_GAINS]
-    args = [(e, g, sc.capture_trials, timeout, seed) for e, g in grid]
-    parts = map_tasks(_capture_task, args, workers=workers, desc="capture", progress=False)
+    workers = _workers(workers)
+    jobs = _capture_jobs(mode, seed, timeout)
+    missing = [j for j in jobs if not cache.check(_capture_task.memo_path(j))]
+    if missing:                         # what the graph has not computed yet, on the workers
+        map_tasks(_capture_task, missing, workers=workers, desc="capture", progress=False)
+    parts = [_capture_task(j) for j in jobs]
     df = pd.DataFrame([r for p in parts for r in p])
     return (df.groupby(["edge_break", "tangential_gain"])
               .apply(lambda g: pd.Series({"trials": len(g),

@@ -25,7 +25,8 @@ __all__ = ["CHAPTERS", "tasks", "run", "critical_path"]
 #: the book's chapters (as the notebooks are named, ``ch05``) and the modules that declare
 #: their tasks
 CHAPTERS = {
-    "ch05": ("replica.experiments.ch5", "replica.experiments.ch5_diagnostics"),
+    "ch05": ("replica.experiments.ch5", "replica.experiments.ch5_diagnostics",
+             "replica.experiments.ch5_cell"),
     "ch06": ("replica.experiments.ch6",),
 }
 

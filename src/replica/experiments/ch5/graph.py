@@ -8,10 +8,12 @@ build on it (the diagnostics, chapter 6, the sweeps)."""
 from __future__ import annotations
 
 import functools
+import inspect
+from pathlib import Path
 
 import pandas as pd
 
-from replica.experiments import graph
+from replica.experiments import cache, graph
 from replica.experiments.ch5.runs import (
     _TASK_CACHE_ROOT,
     LEARNING,
@@ -19,6 +21,7 @@ from replica.experiments.ch5.runs import (
     SEED_EVALS,
     SEED_RUNS,
     _cache_root,
+    _definitions_key,
     _eval_chunk_task,
     _evaluations,
     _learning_task,
@@ -28,13 +31,14 @@ from replica.experiments.ch5.runs import (
     _som_data_task,
     _som_task,
     _source_hash,
+    _tag,
     _timeout,
     cache_dir,
     scale,
 )
 
 __all__ = ["tasks", "run_all", "critical_path", "projection", "cache_task", "cache_location",
-           "require_sources"]
+           "require_sources", "memoized"]
 
 
 def cache_location() -> tuple[str, str]:
@@ -68,6 +72,52 @@ def cache_task(fn, args: tuple, *, deps: tuple = (), cost: float = 1.0,
     chapter's cache (``where``, default :func:`cache_location` now) on any worker."""
     return graph.Task(_in_cache, (where or cache_location(), fn, tuple(args)), deps=deps,
                       cost=cost, group=group)
+
+
+@functools.cache
+def _code_key_of(module_file: str) -> str:
+    """The key of the code a memoized function of ``module_file`` runs: that file's
+    definitions, and its siblings' when it lies in a chapter's subpackage (such as
+    ``ch5_diagnostics/``), whose modules call each other."""
+    path = Path(module_file).resolve()
+    files = [path] if path.parent.name == "experiments" else sorted(path.parent.glob("*.py"))
+    return _definitions_key(files)
+
+
+def memoized(fn=None, *, ignore=("workers", "progress")):
+    """Cache what ``fn`` returns (any picklable value, a table mostly) under the chapter's
+    cache, keyed by its arguments (bound to its signature, defaults applied, ``ignore``d ones
+    left out: they change how it runs, not what it gives), the code of its module
+    (:func:`_code_key_of`) and the cell's source hash. A
+    call finds a cached value and returns it; the first one computes and writes it, with its
+    content hash (:mod:`replica.experiments.cache`). So a notebook's simulation can be a task
+    of the graph, which computes it on a worker, and the notebook reads it.
+
+    ``fn.memo_path(*args, **kwargs)`` is where a call's value is kept."""
+    if fn is None:
+        return functools.partial(memoized, ignore=ignore)
+    sig = inspect.signature(fn)
+    module_file = inspect.getfile(fn)
+
+    def memo_path(*args, **kwargs) -> Path:
+        bound = sig.bind(*args, **kwargs)
+        bound.apply_defaults()
+        key = sorted((k, v) for k, v in bound.arguments.items() if k not in ignore)
+        name = f"{fn.__module__.rsplit('.', 1)[-1]}.{fn.__qualname__}"
+        return (_cache_root() / "ch5" / "memo" / _source_hash()
+                / f"{name}_{_tag(name, repr(key))}_{_code_key_of(module_file)}.pkl")
+
+    @functools.wraps(fn)
+    def call(*args, **kwargs):
+        path = memo_path(*args, **kwargs)
+        if cache.check(path):
+            return pd.read_pickle(path)
+        out = fn(*args, **kwargs)
+        cache.write(path, lambda tmp: pd.to_pickle(out, tmp))
+        return out
+
+    call.memo_path = memo_path
+    return call
 
 
 def require_sources(source: str) -> None:

@@ -52,6 +52,7 @@ from replica.experiments.ch5_diagnostics.controls import (
 from replica.experiments.ch5_diagnostics.runs import (
     _CACHED_CODE,
     SCALES,
+    SPREAD_STREAMS,
     VARIANTS,
     Scale,
     _computation_key,
@@ -97,4 +98,4 @@ __all__ = ["SAMPLE_COLUMNS", "CONTACT_FZ", "sensing_samples", "entropy_bits",
            "Scale", "SCALES", "VARIANTS", "scale", "variant_samples", "variant_perception",
            "information_table", "oracle_log", "oracle_rates", "markov_run", "ablation_run",
            "ablation_table", "torque_maps", "tasks", "success_by_start",
-           "learnt_vs_random"]
+           "learnt_vs_random", "SPREAD_STREAMS"]

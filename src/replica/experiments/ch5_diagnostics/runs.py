@@ -27,6 +27,8 @@ from replica.experiments.ch5_diagnostics.controls import (
 from replica.experiments.ch5_diagnostics.sensing import (
     CONTACT_FZ,
     angle_segment_occupancy,
+    reading_spread,
+    sensing_memory,
     sensing_samples,
     state_information,
     torque_map,
@@ -35,7 +37,10 @@ from replica.experiments.ch5_diagnostics.sensing import (
 __all__ = ["Scale", "SCALES", "VARIANTS", "scale", "variant_samples", "variant_perception",
            "information_table", "oracle_log", "oracle_rates", "markov_run", "ablation_run",
            "ablation_table", "torque_maps", "tasks", "success_by_start",
-           "learnt_vs_random"]
+           "learnt_vs_random", "SPREAD_STREAMS"]
+
+#: the sensor-noise streams per pose of the notebook's :func:`reading_spread`
+SPREAD_STREAMS = 3
 
 
 # ---------------------------------------------------------------------------- experiments
@@ -304,6 +309,16 @@ def _computation_key() -> str:
                            _CACHED_CODE)
 
 
+def _memory_task(peg, seed):
+    """The notebook's :func:`sensing_memory` of ``peg`` (cached)."""
+    sensing_memory(peg, seed=seed)
+
+
+def _spread_task(peg, n_poses, seed):
+    """The notebook's :func:`reading_spread` of ``peg`` (cached)."""
+    reading_spread(peg, n_poses, SPREAD_STREAMS, seed=seed)
+
+
 def tasks(mode: str, seed: int = 0) -> dict:
     """The diagnostics' cached computations as tasks of the book's runner
     (:mod:`replica.experiments.graph`), ``{key: Task}``: keys starting with ``"diag"``, the
@@ -326,12 +341,18 @@ def tasks(mode: str, seed: int = 0) -> dict:
         for name in ABLATIONS:
             own[("diag", "ablation", peg, name)] = (ablation_run, (peg, name), (("som", peg),),
                                                     sc.markov_trials * 30.0 * 0.9)
+    for peg in ("cylinder", "square", "triangle"):   # the notebook's sensing measurements
+        own[("diag", "memory", peg)] = (_memory_task, (peg,), (), 2 * 4 * 8 * 3.0)
+        own[("diag", "spread", peg)] = (_spread_task, (peg, sc.spread_poses), (),
+                                        sc.spread_poses * SPREAD_STREAMS * 3.0)
     upstream = ch5.tasks(mode, seed)
     out = {k: upstream[k] for k in plan(upstream, only=[("som", p) for p in ("square",
                                                                               "triangle")])}
     for k, (fn, args, deps, cost) in own.items():
-        out[k] = ch5.cache_task(fn, (*args, mode, seed), deps=deps, cost=cost,
-                                group=f"diag {k[1]}", where=where)
+        # the sensing measurements take no mode (their own scale), the others end in it
+        args = (*args, seed) if k[1] in ("memory", "spread") else (*args, mode, seed)
+        out[k] = ch5.cache_task(fn, args, deps=deps, cost=cost, group=f"diag {k[1]}",
+                                where=where)
     return out
 
 

@@ -17,6 +17,7 @@ from replica.agent import (
     offset_octant,
     trial_streams,
 )
+from replica.experiments.ch5.graph import memoized
 
 __all__ = ["SAMPLE_COLUMNS", "CONTACT_FZ", "sensing_samples", "entropy_bits",
            "conditional_entropy_bits", "state_information", "unit_directions",
@@ -267,6 +268,7 @@ def torque_map(peg: str, offsets_mm, yaws_deg, *, directions_deg=(0.0, 90.0, 180
     return pd.DataFrame(rows)
 
 
+@memoized
 def sensing_memory(peg: str, offsets_mm=(2.0, 3.0), directions_deg=(0.0, 90.0, 180.0, 270.0),
                    *, scene_kw: dict | None = None, control=None, seed: int = 0) -> pd.DataFrame:
     """What a reading remembers of the motion before it.
@@ -313,6 +315,7 @@ def sensing_memory(peg: str, offsets_mm=(2.0, 3.0), directions_deg=(0.0, 90.0, 1
     return pd.DataFrame(rows)
 
 
+@memoized
 def reading_spread(peg: str, n_poses: int = 60, n_streams: int = 4, *,
                    max_offset_mm: float = 3.0, max_yaw_deg: float = 8.5,
                    scene_kw: dict | None = None, control=None, seed: int = 0) -> pd.DataFrame:
