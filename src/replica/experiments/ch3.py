@@ -33,6 +33,7 @@ from sklearn.exceptions import ConvergenceWarning
 from tqdm.auto import tqdm
 
 from replica import datasets
+from replica._validation import check_seed
 from replica.experiments import map_tasks, pick_scale
 from replica.learning.baselines import LVQ1Classifier, backprop_classifier
 from replica.learning.msom import MultiSOMClassifier
@@ -112,6 +113,7 @@ def figure_3_2(x=None) -> dict:
 # ---------------------------------------------------------------------------- Fig. 3.3
 def figure_3_3_maps(mode: str = "full", seed: int = 0) -> dict:
     """The 2-D easy problem's training data and the MSOM class maps trained on it."""
+    seed = check_seed(seed)
     sc = scale(mode)
     X, y = datasets.kohonen_two_class("easy", 2, sc.n_per_class, random_state=seed)
     side = MAP_SIDE[2]
@@ -171,6 +173,7 @@ def table_3_1(mode: str = "full", seed: int = 0, *, baselines: bool = True,
     replica's LVQ1 (5d codebook vectors) and the backpropagation network with 8 hidden units,
     in place of the values Kohonen et al. (1988) report.
     """
+    seed = check_seed(seed)
     sc = scale(mode)
     jobs = [(p, d, s, sc, baselines) for p in ("easy", "hard") for d in sc.dims
             for s in _seeds(mode, seed)]
@@ -298,6 +301,7 @@ def sonar(mode: str = "full", seed: int = 0, *, data_dir=None, schedule_kw: dict
     same 72 units) trained 500 epochs on all training data and labelled by hit counts.
     ``schedule_kw`` changes the training schedule (see :data:`SCHEDULE_VARIANTS`).
     """
+    seed = check_seed(seed)
     sc = scale(mode)
     data = datasets.load_sonar(data_dir)
     sch = _variant_schedule(sc.epochs_sonar, schedule_kw)
@@ -343,6 +347,7 @@ def table_3_2(mode: str = "full", seed: int = 0, *, data_dir=None,
     counts. Standard split: 8 training speakers (528 frames), 7 test speakers (462 frames).
     ``schedule_kw`` changes the training schedule (see :data:`SCHEDULE_VARIANTS`).
     """
+    seed = check_seed(seed)
     sc = scale(mode)
     data = datasets.load_vowel(data_dir)
     sch = _variant_schedule(sc.epochs_vowel, schedule_kw)
@@ -392,6 +397,7 @@ def schedule_sensitivity(mode: str = "full", seed: int = 0, *, data_dir=None,
     :func:`table_3_2` with the same seeds; columns ``schedule, problem, split, method, mean,
     std, n`` (``split`` is ``"standard"`` for the vowel data).
     """
+    seed = check_seed(seed)
     variants = SCHEDULE_VARIANTS if variants is None else variants
     out = []
     for name, kw in tqdm(variants.items(), desc="schedules", disable=not progress):

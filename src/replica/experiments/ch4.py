@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from replica._validation import check_seed
 from replica.experiments import map_tasks, pick_scale
 from replica.learning.metrics import UNKNOWN, confusion_percent, rates
 from replica.learning.som import SOM, Phase
@@ -94,6 +95,7 @@ def frictionless_map(states, with_angle: bool, mode: str, seed: int) -> dict:
     Returns the map, the training data (equal numbers per state, 10,000 in all), the mean
     quantization error and the mean activation (Eq. 4.1, sigma = 0.5) of every state.
     """
+    seed = check_seed(seed)
     sc = scale(mode)
     rng = np.random.default_rng([seed, len(states), int(with_angle)])
     task = peg2d.PegHole(clearance=0.01)
@@ -150,6 +152,7 @@ def friction_experiments(mode: str, seed: int) -> dict:
     Returns ``{"confusion": {table: DataFrame}, "rates": [rows], "retrain": [rows],
     "som": the map of Table 4.1, "som08": the new map of Table 4.9, "p6_outputs": DataFrame}``.
     """
+    seed = check_seed(seed)
     sc = scale(mode)
     rng = np.random.default_rng([seed, 43])
     phases = _scaled(FRICTION_PHASES, sc.steps_factor)
@@ -201,6 +204,7 @@ def friction_experiments(mode: str, seed: int) -> dict:
 def friction_runs(mode: str, seed: int, progress: bool = True) -> dict:
     """:func:`friction_experiments` over the mode's seeds: mean and sd confusion matrices, a
     tidy table of rates per seed, the retraining curve per seed, and the first seed's maps."""
+    seed = check_seed(seed)
     seeds = [seed + k for k in range(scale(mode).n_seeds)]
     runs = map_tasks(functools.partial(friction_experiments, mode), seeds,
                      desc="Tables 4.1-4.11", progress=progress)

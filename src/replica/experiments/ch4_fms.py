@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
+from replica._validation import check_seed
 from replica.experiments import map_tasks, pick_scale
 from replica.learning.som import SOM, Phase
 from replica.tasks import fms
@@ -126,6 +127,7 @@ def dataset(variant: str, offsets, repeats: int, seed: int) -> dict:
 def figure_4_23(mode: str, seed: int) -> dict:
     """Fig. 4.23: one insertion into the machining centre's exchanger for each offset (the
     filtered signals, weight included), ``{label: Insertion}``."""
+    seed = check_seed(seed)
     scale(mode)
     offsets = fms.CLAMPS["machining_centre"].offsets_mm
     data = dataset("machining_centre", offsets, 1, seed + 7)
@@ -282,6 +284,7 @@ def machining_centre(mode: str, seed: int) -> dict:
     ``(classes, unit_class)``, the mean lattice row of each offset's winners (``rows``, the
     progression of Fig. 4.24) and the detection table.
     """
+    seed = check_seed(seed)
     sc = scale(mode)
     offsets = fms.CLAMPS["machining_centre"].offsets_mm
     train = dataset("machining_centre", offsets, sc.repeats, seed)
@@ -318,6 +321,7 @@ def pallet(mode: str, seed: int, progress: bool = False) -> dict:
     the training and test data; the snapshots' runs (+3, 0, -3 mm); the detection table
     (22x15 map); the unknown-state threshold and table (22x15 map); the share of seated runs.
     """
+    seed = check_seed(seed)
     sc = scale(mode)
     clamp = fms.CLAMPS["pallet"]
     offsets = clamp.offsets_mm
@@ -360,6 +364,7 @@ def pallet_runs(mode: str, seed: int, progress: bool = True) -> dict:
     (offsets owning a region on each map, samples to tell +-3 mm from a correct insertion,
     unknown-state shares of the trained offsets and of OX -2 and +2 mm, with the median winner
     distance over ``mu`` of the latter two), and the first seed's full result."""
+    seed = check_seed(seed)
     seeds = [seed + k for k in range(scale(mode).n_seeds)]
     rows, first = [], None
     results = map_tasks(functools.partial(pallet, mode), seeds, desc="Sect. 4.4 pallet",

@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from replica._validation import check_random_state
+from replica._validation import check_random_state, check_seed
 from replica.experiments import map_tasks, pick_scale
 from replica.tasks import qualitative as q
 from replica.tasks.qualitative import sensor as qs
@@ -227,6 +227,7 @@ def plan_comparison(mode: str, seed: int, backstep_fraction: float = 0.1,
     move included), ``plan_actions`` (the actions and waits the plan issued, which the cap
     bounds) and ``max_actions``.
     """
+    seed = check_seed(seed)
     sc = scale(mode)
     xs, alphas = sc.starts if starts is None else starts
     step = backstep_fraction * q.max_backstep(task)
@@ -276,6 +277,7 @@ def sensitivity(mode: str, seed: int, clearances=CLEARANCES, caps=CAPS,
       (%)``, ``position, with errors (%)``, ``perception (%)``, ``perception claim`` (every
       perception-based run inserts the peg) and ``perception runs``.
     """
+    seed = check_seed(seed)
     caps = sorted(int(c) for c in caps)
     sc = scale(mode)
     rows = []

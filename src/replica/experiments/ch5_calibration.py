@@ -25,6 +25,7 @@ physics (:data:`STUDY_PHYSICS`).
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -307,7 +308,8 @@ def reference_measurements(mode: str = "full", workers=None, compute: bool = Fal
     """The measurements of :func:`reference_setting` (chapter 5's cell, the rigid grasp) on the
     study's starts and scale: read from :data:`REFERENCE_MEASUREMENTS`, or computed and
     written there with ``compute=True``."""
-    import json
+    if mode not in SCALES:
+        raise ValueError(f"mode must be one of {sorted(SCALES)}, got {mode!r}")
     path = project_root() / REFERENCE_MEASUREMENTS
     if compute:
         out = measure(reference_setting(), mode, "all", workers)
@@ -325,7 +327,6 @@ def check_point(number: int, journal: Path | None = None, workers=None,
     """One point of the study measured again on more starts (``mode="check"``: 300 random
     trials per peg, as the targets ask), written beside the journal as
     ``check-<number>.json`` with its parameters; returns the measurements."""
-    import json
     setting = point_setting(number, journal)
     out = measure(setting, mode, "all", workers)
     (_journal(journal).parent / f"check-{number}.json").write_text(json.dumps(
@@ -405,7 +406,6 @@ def write_identified(number: int, journal: Path | None = None, workers=None,
     """Record point ``number`` as the identified cell (:data:`IDENTIFIED`): its values, its
     study measurements, and the cell measured as the defaults hold it (``mode``: 300 trials
     per peg). Refuses defaults that are not the point's values to three significant figures."""
-    import json
 
     from replica.tasks.zebra import cell_variant
     row = _point_row(trials_table(journal), number)
@@ -434,7 +434,6 @@ def checked_points(journal: Path | None = None) -> pd.DataFrame:
     beside the journal, of a point's exact values or, ``-rounded``, its defaults' values), one
     row each: point, values, misfit and every target, lowest misfit first. The identified
     cell is the first: the checked point the study's objective ranks best on 300 trials."""
-    import json
     rows = []
     for f in sorted(_journal(journal).parent.glob("check-*.json")):
         rec = json.loads(f.read_text())
@@ -449,7 +448,6 @@ def checked_points(journal: Path | None = None) -> pd.DataFrame:
 
 def identified(path: Path | None = None) -> dict:
     """The identified cell's record (:func:`write_identified`), read from :data:`IDENTIFIED`."""
-    import json
     path = project_root() / IDENTIFIED if path is None else Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no identified cell recorded at {path}; run `python -m "

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 from scipy import signal
 
+from replica._validation import check_seed
 from replica.agent import offset_octant
 from replica.experiments import pick_scale
 from replica.experiments.ch5.graph import cache_location, cache_task, memoized
@@ -215,6 +216,7 @@ def tasks(mode: str, seed: int = 0) -> dict:
     ``{key: Task}``: the correlation survey, ``("cell", "survey")``, and one capture
     configuration of :func:`capture_sensitivity` per ``("cell", "capture", edge, gain)``;
     cost in simulated seconds (failed trials at their timeout)."""
+    seed = check_seed(seed)
     sc = scale(mode)
     where = cache_location()
     out = {("cell", "survey"): cache_task(correlation_survey, (mode, seed), group="cell",

@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from replica._validation import check_seed
 from replica.agent import (
     N_UNITS,
     PEG_ACTIONS,
@@ -220,6 +221,7 @@ def recorded_samples(peg: str, mode: str, seed: int = 0) -> pd.DataFrame:
     """Every perception of ``record_trials`` random trials of ``peg`` with chapter 5's timeout
     (:func:`replica.experiments.ch5_diagnostics.sensing_samples`: the filtered torques, the
     location estimate and the true pose, one row per reading, in trial order)."""
+    seed = check_seed(seed)
     return pd.read_csv(_record_task(peg, mode, seed))
 
 

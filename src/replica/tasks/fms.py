@@ -52,7 +52,7 @@ from dataclasses import dataclass, field, replace
 import mujoco
 import numpy as np
 
-from replica._validation import check_random_state
+from replica._validation import check_random_state, check_seed
 from replica.tasks.zebra.cell import SimulationUnstable
 from replica.tasks.zebra.sensor import ForceSensor, SignalProcessor
 
@@ -466,7 +466,7 @@ class ToolInsertionCell:
         spec.option.timestep = self.motion.timestep
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
-        self.seed = seed
+        self.seed = check_seed(seed)
         self.sensor = ForceSensor(force_lsb=0.25, torque_lsb=0.025, random_state=seed)
         self.processor = SignalProcessor()
         m = self.model

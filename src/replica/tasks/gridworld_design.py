@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from replica._validation import check_random_state
+from replica._validation import check_random_state, check_seed
 from replica.learning import automata
 from replica.tasks import gridworld
 
@@ -187,6 +187,7 @@ def design_mapping2(n_candidates: int = 20000, seed: int = 0, progress: bool = F
     layout with the largest best-fixed-policy mean is kept (the first on a tie). Returns the
     mapping, its parameters, the candidate index and the counts of the search.
     """
+    seed = check_seed(seed)
     from tqdm.auto import tqdm
 
     rng = check_random_state(seed)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from replica._validation import check_seed
 from replica.experiments import cache, graph
 from replica.experiments.ch5.runs import (
     _TASK_CACHE_ROOT,
@@ -141,6 +142,7 @@ def tasks(mode: str, seed: int = 0) -> dict:
     learning runs of :data:`SEED_RUNS` and the evaluations of :data:`SEED_EVALS` under
     ``("seed", s, *key)``. The diagnostics of "Why it learns" declare theirs in
     :func:`replica.experiments.ch5_diagnostics.tasks`."""
+    seed = check_seed(seed)
     sc = scale(mode)
     where = cache_location()
     own: dict = {}                     # key -> (fn, args without mode and seed, deps, cost)

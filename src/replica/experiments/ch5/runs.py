@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from replica._validation import check_seed
 from replica.agent import (
     PEG_ACTIONS,
     LearningPolicy,
@@ -284,8 +285,9 @@ def _learn_tag(sc: Scale, name: str) -> str:
 
 
 def _key(name: str, seed: int) -> list[int]:
-    """The random stream of a run: (seed, crc32 of its name)."""
-    return [int(seed), zlib.crc32(name.encode())]
+    """The random stream of a run: (seed, crc32 of its name); a seed that is not a
+    non-negative int is refused, naming it (:func:`replica._validation.check_seed`)."""
+    return [check_seed(seed), zlib.crc32(name.encode())]
 
 
 # ---------------------------------------------------------------------------- set-ups

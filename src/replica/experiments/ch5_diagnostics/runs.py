@@ -259,6 +259,9 @@ def ablation_table(peg: str, mode: str, seed: int = 0, within: float = 30.0,
     (the chapter's learning run cut to that count), the two :data:`ABLATIONS` and the Markov
     state (:func:`markov_run`), with their state counts and table coverage."""
     from replica.experiments import ch5
+    if peg not in ("square", "triangle"):
+        raise ValueError(f"peg must be 'square' or 'triangle' (the pegs with ablations), got "
+                         f"{peg!r}")
     n = scale(mode).markov_trials
     last = min(last, n)
     thesis = ch5.learning_run(peg, mode, seed, progress=False)

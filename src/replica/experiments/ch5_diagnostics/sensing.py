@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from replica._validation import check_seed
 from replica.agent import (
     LocationRegions,
     RandomPolicy,
@@ -283,6 +284,7 @@ def sensing_memory(peg: str, offsets_mm=(2.0, 3.0), directions_deg=(0.0, 90.0, 1
     ``Mx_static``, ``My_static`` and ``memory`` (the norm of the difference of (Mx, My)), all
     in N m, and the tangential force after the step and at rest, ``Ft_after`` and
     ``Ft_static`` (N). Steps that found the hole are left out."""
+    seed = check_seed(seed)
     from replica.tasks.zebra import DIRECTIONS_DEG, PegInHoleEnv, Scene
     env = PegInHoleEnv(Scene(peg=peg, **(scene_kw or {})), control, timeout=5.0, seed=seed)
     frame_yaw = _frame_yaw(env)
@@ -329,6 +331,7 @@ def reading_spread(peg: str, n_poses: int = 60, n_streams: int = 4, *,
     :func:`replica.agent.offset_octant`),
     ``yaw_sign``, ``Mx``, ``My``, ``Mz`` (N m) and ``Fz`` (N); poses where the peg fell in
     are left out."""
+    seed = check_seed(seed)
     from replica.experiments.ch5 import _key
     from replica.tasks.zebra import PegInHoleEnv, Scene
     for name, v in (("n_poses", n_poses), ("n_streams", n_streams)):
