@@ -70,7 +70,7 @@ class Scale:
 SCALES = {
     "smoke": Scale(n_seeds=1, n_per_class=200, epochs_25=5, epochs_sonar=20, epochs_vowel=40,
                    dims=(2,)),
-    "quick": Scale(n_seeds=3),
+    "quick": Scale(n_seeds=2),
     "full": Scale(n_seeds=10),
 }
 

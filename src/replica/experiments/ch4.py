@@ -56,7 +56,7 @@ class Scale:
 
 SCALES = {
     "smoke": Scale(n_seeds=1, steps_factor=0.05, n_frictionless=1200, n_perception=60),
-    "quick": Scale(n_seeds=3),
+    "quick": Scale(n_seeds=2),
     "full": Scale(n_seeds=10),
 }
 

@@ -89,7 +89,7 @@ class Scale:
 
 
 SCALES = {"smoke": Scale(2, 8.0, (320, 240), 2),
-          "quick": Scale(6, 12.0, (480, 360), 6),
+          "quick": Scale(4, 12.0, (480, 360), 3),
           "full": Scale(40, 20.0, (960, 720), 60)}
 
 #: the grid of :func:`capture_sensitivity`: the peg's edge break (m) and the tangential damping

@@ -123,8 +123,8 @@ class Scale:
 SCALES = {
     "smoke": Scale(pegs=("square",), cyl_trials=2, sq_trials=2, n_seeds=1, record_trials=3,
                    elman_epochs=5, block=2, checkpoint_every=2),
-    "quick": Scale(pegs=("square",), cyl_trials=20, sq_trials=20, n_seeds=1, record_trials=16,
-                   elman_epochs=40, block=10, checkpoint_every=10),
+    "quick": Scale(pegs=("square",), cyl_trials=10, sq_trials=10, n_seeds=1, record_trials=10,
+                   elman_epochs=40, block=6, checkpoint_every=6),
     "full": Scale(),
 }
 

@@ -97,10 +97,12 @@ SCALES = {
                    trisq_trials=2,
                    poly_timeout=4.0, long_trials=2, long_timeout=5.0, chunk=1,
                    checkpoint_every=2, n_seeds=2),
-    "quick": Scale(som_vectors=4000, cyl_trials=60, cyl_transfer_trials=20,
-                   cyl_retrain_trials=20, cyl_long_trials=12, cyl_long_timeout=30.0,
-                   sq_trials=40, tri_trials=40, trisq_trials=20, long_trials=10,
-                   long_timeout=60.0, chunk=10, checkpoint_every=20, n_seeds=1),
+    # quick: every code path of the full run in about 10 minutes on 2 cores with the rest of
+    # the book (`nox -s reproduce -- quick`), not a result
+    "quick": Scale(som_vectors=4000, cyl_trials=24, cyl_transfer_trials=8,
+                   cyl_retrain_trials=8, cyl_long_trials=6, cyl_long_timeout=30.0,
+                   sq_trials=20, tri_trials=20, trisq_trials=10, long_trials=4,
+                   long_timeout=45.0, chunk=4, checkpoint_every=10, n_seeds=1),
     "full": Scale(),
 }
 
