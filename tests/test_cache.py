@@ -45,6 +45,7 @@ def test_an_interrupted_write_leaves_no_file_without_its_hash(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         cache.write(path, dies)
     assert not path.exists() and not cache.check(path)
+    assert list(tmp_path.iterdir()) == []               # nor a temporary file
     with pytest.raises(RuntimeError, match="wrote nothing"):
         cache.write(path, lambda tmp: None)
     # the hash is recorded before the move: a stop between the two leaves the old bytes under

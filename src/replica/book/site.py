@@ -302,7 +302,8 @@ _PROGRESS = re.compile(r"\d+%\|[^|]*\|\s*\d+/\d+|it/s\]|s/it\]")
 
 #: run logistics a reader should not see: a local server's address (a Dask dashboard) and the
 #: cache's run log
-_LOGISTICS = (re.compile(r"127\.0\.0\.1|localhost:\d+"), re.compile(r"run_all_s\d+\.csv"))
+_LOGISTICS = (re.compile(r"127\.0\.0\.1|localhost:\d+"),
+              re.compile(r"run_[A-Za-z0-9_+]+_s\d+\.csv"))
 
 
 def check_site(site: Path, root: Path | None = None, screenshots: Path | None = None,

@@ -20,6 +20,7 @@ import argparse
 import hashlib
 import os
 import sys
+import uuid
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -54,25 +55,35 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+def _tmp(path: Path) -> Path:
+    """A temporary name beside ``path`` with its suffix, of this process and call only (two
+    processes may write the same cached file at once)."""
+    return path.with_name(f"{path.stem}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}{path.suffix}")
+
+
 def _put(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = _tmp(path)
     tmp.write_text(text)
     os.replace(tmp, path)
 
 
 def write(path: str | os.PathLike, writer: Callable[[Path], object]) -> Path:
-    """Write a cached file: ``writer(tmp)`` writes it under a temporary name with the same
-    suffix, which is then moved to ``path``, and its hash is recorded (:func:`digest_path`).
-    An interruption leaves the file as it was (absent, or its old bytes, which then differ
-    from the new hash and are computed again), never part of a file under ``path`` and never
-    a file without its hash. Returns ``path``."""
+    """Write a cached file: ``writer(tmp)`` writes it under a temporary name of this call with
+    the same suffix (removed if the writer fails), which is then moved to ``path``, and its
+    hash is recorded (:func:`digest_path`). An interruption leaves the file as it was
+    (absent, or its old bytes, which then differ from the new hash and are computed again),
+    never part of a file under ``path`` and never a file without its hash. Two processes may
+    write one file at once: each has its own temporary name. Returns ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f"{path.stem}.tmp{path.suffix}")
-    tmp.unlink(missing_ok=True)                 # what an interrupted write left
-    writer(tmp)
-    if not tmp.is_file():
-        raise RuntimeError(f"the writer of {path} wrote nothing at {tmp}")
+    tmp = _tmp(path)
+    try:
+        writer(tmp)
+        if not tmp.is_file():
+            raise RuntimeError(f"the writer of {path} wrote nothing at {tmp}")
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     # the hash goes first: an interruption before the move leaves the hash of bytes that are
     # not there (the file is absent, or differs and is computed again), never a file without
     # its hash
@@ -108,7 +119,7 @@ def check(path: str | os.PathLike) -> bool:
 
 def _cached_files(folder: Path, suffixes=SEALED_SUFFIXES) -> list[Path]:
     return [p for p in sorted(folder.iterdir())
-            if p.is_file() and p.suffix in suffixes and ".tmp" not in p.suffixes]
+            if p.is_file() and p.suffix in suffixes and ".tmp" not in p.name]
 
 
 def seal(folder: str | os.PathLike, suffixes=SEALED_SUFFIXES) -> list[Path]:
