@@ -697,7 +697,7 @@ replica.book.figures.save(values_by_region, "ch5.3-value-by-region")
 # start and their end.
 
 # %%
-drift = pd.concat([diag.learnt_vs_random(runs[peg], mode, seed) for peg in ("square", "triangle")],
+drift = pd.concat([diag.learnt_vs_random_of(peg, mode, seed) for peg in ("square", "triangle")],
                   ignore_index=True)
 replica.book.figures.save(drift, "ch5.3-learnt-vs-random")
 for d in drift.itertuples(index=False):

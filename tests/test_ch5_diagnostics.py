@@ -344,8 +344,9 @@ def test_the_diagnostics_are_tasks_of_the_chapters_graph(monkeypatch):
     own = D.tasks("smoke")
     assert diag == {k for k in own if k[0] == "diag"}
     # the diagnostics bring the chapter 5 tasks they read, as chapter 5 declares them
-    assert {k for k in own if k[0] != "diag"} == {("som_data", "square"), ("som", "square"),
-                                                  ("som_data", "triangle"), ("som", "triangle")}
+    assert {k for k in own if k[0] != "diag"} == {(kind, p) for p in ("square", "triangle")
+                                                  for kind in ("som_data", "som", "learn")}
+    assert own[("diag", "drift", "square")].deps == (("learn", "square"),)
     assert own[("som", "square")] == ch5.tasks("smoke", 0)[("som", "square")]
     assert ("diag", "ablation", "square", "true octant") in diag
     assert keys[("diag", "ablation", "triangle", "true yaw sign")] == (("som", "triangle"),)

@@ -74,6 +74,7 @@ NOT_REACHED = {
     "replica.experiments.ch5_diagnostics.controls.shuffled_actions",
     "replica.experiments.ch5_diagnostics.runs.ablation_run",
     "replica.experiments.ch5_diagnostics.runs.learnt_vs_random",
+    "replica.experiments.ch5_diagnostics.runs.learnt_vs_random_of",
     "replica.experiments.ch5_diagnostics.runs.variant_perception",
     "replica.experiments.ch5_diagnostics.runs.variant_samples",
     "replica.experiments.ch5_diagnostics.sensing.sensing_samples",

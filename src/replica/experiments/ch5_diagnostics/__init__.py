@@ -60,6 +60,7 @@ from replica.experiments.ch5_diagnostics.runs import (
     ablation_table,
     information_table,
     learnt_vs_random,
+    learnt_vs_random_of,
     markov_run,
     oracle_log,
     oracle_rates,
@@ -98,4 +99,4 @@ __all__ = ["SAMPLE_COLUMNS", "CONTACT_FZ", "sensing_samples", "entropy_bits",
            "Scale", "SCALES", "VARIANTS", "scale", "variant_samples", "variant_perception",
            "information_table", "oracle_log", "oracle_rates", "markov_run", "ablation_run",
            "ablation_table", "torque_maps", "tasks", "success_by_start",
-           "learnt_vs_random", "SPREAD_STREAMS"]
+           "learnt_vs_random", "SPREAD_STREAMS", "learnt_vs_random_of"]

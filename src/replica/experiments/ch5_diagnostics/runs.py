@@ -14,6 +14,7 @@ from replica.agent import (
     LocationRegions,
     RandomPolicy,
 )
+from replica.experiments.ch5.graph import memoized
 from replica.experiments.ch5_diagnostics.controls import (
     ABLATIONS,
     FactoredState,
@@ -37,7 +38,7 @@ from replica.experiments.ch5_diagnostics.sensing import (
 __all__ = ["Scale", "SCALES", "VARIANTS", "scale", "variant_samples", "variant_perception",
            "information_table", "oracle_log", "oracle_rates", "markov_run", "ablation_run",
            "ablation_table", "torque_maps", "tasks", "success_by_start",
-           "learnt_vs_random", "SPREAD_STREAMS"]
+           "learnt_vs_random", "learnt_vs_random_of", "SPREAD_STREAMS"]
 
 #: the sensor-noise streams per pose of the notebook's :func:`reading_spread`
 SPREAD_STREAMS = 3
@@ -348,9 +349,12 @@ def tasks(mode: str, seed: int = 0) -> dict:
         own[("diag", "memory", peg)] = (_memory_task, (peg,), (), 2 * 4 * 8 * 3.0)
         own[("diag", "spread", peg)] = (_spread_task, (peg, sc.spread_poses), (),
                                         sc.spread_poses * SPREAD_STREAMS * 3.0)
+    for peg in ("square", "triangle"):                # learnt against random controllers
+        own[("diag", "drift", peg)] = (learnt_vs_random_of, (peg,), (("learn", peg),),
+                                       3 * sc.oracle_trials * 30.0)
     upstream = ch5.tasks(mode, seed)
-    out = {k: upstream[k] for k in plan(upstream, only=[("som", p) for p in ("square",
-                                                                              "triangle")])}
+    out = {k: upstream[k] for k in plan(upstream, only=[(kind, p) for p in ("square", "triangle")
+                                                        for kind in ("som", "learn")])}
     for k, (fn, args, deps, cost) in own.items():
         # the sensing measurements take no mode (their own scale), the others end in it
         args = (*args, seed) if k[1] in ("memory", "spread") else (*args, mode, seed)
@@ -378,6 +382,14 @@ def success_by_start(log: pd.DataFrame, column: str, edges, block: int) -> pd.Da
                           observed=False)
 
 
+@memoized
+def learnt_vs_random_of(name: str, mode: str, seed: int = 0) -> pd.DataFrame:
+    """:func:`learnt_vs_random` of chapter 5's learning run ``name`` (``"square"``, ...),
+    cached (:func:`~replica.experiments.ch5.memoized`): a task of the chapter's graph."""
+    from replica.experiments import ch5
+    return learnt_vs_random(ch5.learning_run(name, mode, seed, progress=False), mode, seed)
+
+
 def learnt_vs_random(run, mode: str, seed: int = 0, progress: bool = False) -> pd.DataFrame:
     """The learnt controller of a chapter learning run (a :class:`~replica.experiments.ch5.
     LearningRun`; learning off, at its last temperature), the same with each state's action
@@ -386,7 +398,8 @@ def learnt_vs_random(run, mode: str, seed: int = 0, progress: bool = False) -> p
     the run's timeout: one row per controller with :func:`drift_summary`'s columns and the
     median number of updates the run's table had given the states each controller perceived
     (its visits, :func:`perceived_visits`): a controller that seeks the least-updated states
-    perceives states with fewer. Not cached: a few minutes in full mode."""
+    perceives states with fewer. Not cached (:func:`learnt_vs_random_of` is, by the run's
+    name)."""
     from replica.agent import LearningPolicy
     from replica.experiments import ch5
     peg = run.peg
