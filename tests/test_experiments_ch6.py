@@ -278,7 +278,7 @@ def test_the_cache_key_follows_the_cached_code_only(tmp_path, monkeypatch):
         sys.modules.pop("keyed_mod", None)
         importlib.invalidate_caches()
         importlib.import_module("keyed_mod")
-        return ch5._named_code_key("keyed_mod", ("A", "f"))
+        return ch5.named_code_key("keyed_mod", ("A", "f"))
 
     monkeypatch.syspath_prepend(str(tmp_path))
     base = key("A = 1\n\ndef f(x):\n    return x + A\n\ndef table():\n    return 1\n")

@@ -275,7 +275,6 @@ KNOWN_CROSSINGS = {
     ("replica.experiments.ch5_diagnostics.runs", "replica.experiments.ch5", "_tag"),
     ("replica.experiments.ch5_diagnostics.runs", "replica.experiments.ch5", "_key"),
     ("replica.experiments.ch5_diagnostics.runs", "replica.experiments.ch5", "_som_scaling"),
-    ("replica.experiments.ch5_diagnostics.runs", "replica.experiments.ch5", "_named_code_key"),
     ("replica.experiments.ch5_diagnostics.sensing", "replica.experiments.ch5", "_key"),
     ("replica.experiments.ch5_diagnostics.sensing", "replica.tasks.zebra.scene",
      "_polygon_edges"),

@@ -160,7 +160,7 @@ def _code_hash() -> str:
 
     here = Path(__file__).resolve()
     h = hashlib.sha256(f"{ch5._source_hash()} {_computation_key()}".encode())
-    h.update(ch5._named_code_key(__name__, _CACHED_CODE).encode())
+    h.update(ch5.named_code_key(__name__, _CACHED_CODE).encode())
     h.update(ch5._definitions_key(
         (here.parent / "ch6_features.py", here.parent / "ch6_deep.py",
          *(here.parents[1] / "learning" / f for f in ("elman.py", "automata.py",

@@ -113,7 +113,6 @@ from replica.experiments.ch5.runs import (
     _env,
     _key,
     _learner,
-    _named_code_key,
     _som_data_tag,
     _som_scaling,
     _som_tag,
@@ -123,6 +122,7 @@ from replica.experiments.ch5.runs import (
     cache_dir,
     evaluation,
     learning_run,
+    named_code_key,
     retrain_start_trial,
     scale,
     som_data,
@@ -152,4 +152,4 @@ __all__ = ["SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_HOLE_YAW_DEG", "PEGS", "Scale
            "figure_5_32", "figure_5_33", "figure_5_34", "figure_5_35", "learning_seeds",
            "cylinder_seeds", "seed_evaluations", "trial_logs", "claims", "inconclusive_orders",
            "projection", "SWEEP_LEARNER", "SWEEP_CONTROL", "SWEEP_PARAMS", "sweep", "cache_task",
-           "cache_location", "require_sources", "memoized"]
+           "cache_location", "require_sources", "memoized", "named_code_key"]

@@ -34,7 +34,7 @@ __all__ = ["SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_HOLE_YAW_DEG", "PEGS", "Scale
            "scale", "cache_dir", "LEARNER", "TIMEOUT_TERMINAL", "LEARNING", "som_data",
            "SOM_SCALING", "trained_som", "som_scaling", "state_perception", "SOMMap", "som_maps",
            "LearningRun", "learning_run", "retrain_start_trial", "evaluation", "SEED_RUNS",
-           "SEED_EVALS"]
+           "SEED_EVALS", "named_code_key"]
 
 #: Sect. 5.3.1: 150,000 steps (alpha 0.1, radius 4), then 1,500,000 (alpha 0.05, radius 2)
 SOM_PHASES = ((150_000, 0.1, 4.0), (1_500_000, 0.05, 2.0))
@@ -136,7 +136,7 @@ def _without_docstrings(tree: ast.AST) -> ast.AST:
     return tree
 
 
-def _named_code_key(module_names, names) -> str:
+def named_code_key(module_names, names) -> str:
     """A short hash of the top-level functions, classes and assignments called ``names`` in a
     module, or in the first of several modules that defines each (``module_names``: a name or
     a tuple of names), in the order of ``names``, without docstrings and comments: the key of

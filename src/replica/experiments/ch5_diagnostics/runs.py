@@ -308,8 +308,8 @@ _CACHED_CODE = ("sensing_samples", "_peg_contact_positions", "oracle_policy", "O
 @functools.lru_cache(maxsize=1)
 def _computation_key() -> str:
     """A short hash of the code in :data:`_CACHED_CODE`, without docstrings and comments."""
-    from replica.experiments.ch5 import _named_code_key
-    return _named_code_key((sensing_samples.__module__, oracle_policy.__module__, __name__),
+    from replica.experiments.ch5 import named_code_key
+    return named_code_key((sensing_samples.__module__, oracle_policy.__module__, __name__),
                            _CACHED_CODE)
 
 
