@@ -2,7 +2,7 @@
 
 Each chapter module has a ``SCALES`` table, one entry per mode (smoke, quick, full), and a
 ``scale(mode)`` that picks it (:func:`pick_scale`). :func:`scheduler_address` checks the
-address of a Dask scheduler the long runs may be sent to (``ch5.run_all``).
+address of a Dask scheduler the long runs may be sent to (:mod:`replica.experiments.graph`).
 :func:`map_tasks` runs the independent runs of a seed loop (chapters 3 and 4) as Dask tasks,
 on every core or a cluster, with the results of a serial loop.
 """

@@ -15,10 +15,13 @@ The pipeline, per peg (cylinder, square, triangle):
    the hole turned 90 degrees, then 500 more learning trials there (Fig. 5.19); random and
    learnt controllers with a long timeout (Figs. 5.20, 5.26, 5.32, 5.35).
 
-:func:`run_all` computes every cached result as a Dask task graph, on two local worker
-processes by default or on a cluster given by address (the runs are independent once their SOM
-is trained; the long evaluations are split into chunks of trials); the figure functions then
-read the cache (or compute what is missing, serially). Results live
+:func:`tasks` declares every cached run of the chapter as a task of the book's runner
+(:mod:`replica.experiments.graph`) and :func:`run_all` runs them, on two local worker processes
+by default or on a cluster given by address (the runs are independent once their SOM is
+trained; the long evaluations are split into chunks of trials). The diagnostics and the cell's
+measurements declare theirs in their own modules, and
+:func:`replica.experiments.chapters.run` runs the whole chapter as one graph. The figure
+functions then read the cache (or compute what is missing, serially). Results live
 under ``build/cache/ch5/<mode>/<source hash>/`` (or ``$REPLICA_CACHE_DIR/ch5/...``), keyed on
 the run's name, the seed and a hash of the sources the simulation and the agent are made of;
 every run checkpoints as it goes and resumes after an interruption with the same result.
