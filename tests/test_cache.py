@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from replica._project import file_sha256
 from replica.experiments import cache, ch5
 from replica.experiments.cache import DamagedCacheWarning, UnsealedCacheError
 
@@ -13,7 +14,7 @@ from replica.experiments.cache import DamagedCacheWarning, UnsealedCacheError
 def test_a_written_file_checks_and_a_changed_one_is_damaged(tmp_path):
     path = cache.write(tmp_path / "sub" / "x.npy", lambda tmp: np.save(tmp, np.arange(5)))
     assert path == tmp_path / "sub" / "x.npy" and cache.check(path)
-    assert cache.digest_path(path).read_text().strip() == cache._sha256(path)
+    assert cache.digest_path(path).read_text().strip() == file_sha256(path)
     assert sorted(p.name for p in path.parent.iterdir()) == ["x.npy", "x.npy.sha256"]
     np.testing.assert_array_equal(np.load(path), np.arange(5))
     path.write_bytes(path.read_bytes()[:-8])                       # truncated from outside
@@ -53,7 +54,7 @@ def test_an_interrupted_write_leaves_no_file_without_its_hash(tmp_path):
     cache.write(path, lambda tmp: np.savez(tmp, a=np.zeros(2)))
     old = path.read_bytes()
     np.savez(tmp_path / "x.tmp.npz", a=np.ones(2))
-    cache._put(cache.digest_path(path), cache._sha256(tmp_path / "x.tmp.npz") + "\n")
+    cache._put(cache.digest_path(path), file_sha256(tmp_path / "x.tmp.npz") + "\n")
     assert path.read_bytes() == old
     with pytest.warns(DamagedCacheWarning):
         assert not cache.check(path)

@@ -1,13 +1,14 @@
-"""Where the project lives and which run modes it knows: the two facts every layer needs (the
-experiments' caches, the worlds' data files, the book's outputs)."""
+"""Where the project lives, which run modes it knows, and how its files are hashed: the facts
+every layer needs (the experiments' caches, the worlds' data files, the book's outputs)."""
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 from pathlib import Path
 
-__all__ = ["MODES", "project_root"]
+__all__ = ["MODES", "project_root", "file_sha256"]
 
 #: the scales of a book run: smoke (seconds, for tests), quick (minutes, for CI), full
 MODES = ("smoke", "quick", "full")
@@ -26,3 +27,12 @@ def project_root(start: str | os.PathLike | None = None) -> Path:
             return p
     raise FileNotFoundError(
         f"no replica project found at or above {here}; set REPLICA_PROJECT_ROOT")
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """The sha256 of a file's bytes, hex, read in blocks (a data file, a cached result)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()

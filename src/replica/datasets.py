@@ -49,6 +49,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import stats
 
+from replica._project import file_sha256
 from replica._validation import check_random_state
 
 __all__ = [
@@ -249,14 +250,6 @@ _ENV = "REPLICA_DATA"
 _TIMEOUT_S = 60.0
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 16), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def _env_dir() -> Path | None:
     value = os.environ.get(_ENV)
     return Path(value) if value else None
@@ -274,7 +267,7 @@ def _candidates(data_dir) -> list[tuple[str, Path | None]]:
 
 
 def _verify(path: Path, expected: str) -> None:
-    actual = _sha256(path)
+    actual = file_sha256(path)
     if actual != expected:
         raise ValueError(
             f"{path}: sha256 {actual} does not match the expected {expected}; the file is "

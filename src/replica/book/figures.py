@@ -21,7 +21,6 @@ then closed, so it appears once; a table shows its first :data:`SHOW_ROWS` rows.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import platform
@@ -31,7 +30,7 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 
-from replica._project import MODES, project_root
+from replica._project import MODES, file_sha256, project_root
 
 __all__ = ["BookRun", "begin", "current", "save", "project_root", "figures_root", "MODES"]
 
@@ -145,7 +144,7 @@ def save(obj, artifact_id: str, *, run: BookRun | None = None, index: bool = Fal
             f"save() takes a matplotlib Figure or a pandas DataFrame, got {type(obj).__name__}")
     record = run.provenance()
     record["file"] = str(path.relative_to(run.out))
-    record["sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
+    record["sha256"] = file_sha256(path)
     _update_manifest(run.out / "MANIFEST.json", record["file"], record)
     if show and _in_kernel():
         _show(obj, path, artifact_id, caption, index, record["file"])

@@ -17,13 +17,14 @@ trusts them (every writer of this package moved whole files into place)::
 from __future__ import annotations
 
 import argparse
-import hashlib
 import os
 import sys
 import uuid
 import warnings
 from collections.abc import Callable
 from pathlib import Path
+
+from replica._project import file_sha256
 
 __all__ = ["DamagedCacheWarning", "UnsealedCacheError", "digest_path", "write", "check",
            "seal", "SEALED_SUFFIXES", "main"]
@@ -45,14 +46,6 @@ def digest_path(path: str | os.PathLike) -> Path:
     """Where the hash of the cached file ``path`` is kept: ``<path>.sha256``."""
     path = Path(path)
     return path.with_name(path.name + ".sha256")
-
-
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def _tmp(path: Path) -> Path:
@@ -87,7 +80,7 @@ def write(path: str | os.PathLike, writer: Callable[[Path], object]) -> Path:
     # the hash goes first: an interruption before the move leaves the hash of bytes that are
     # not there (the file is absent, or differs and is computed again), never a file without
     # its hash
-    _put(digest_path(path), _sha256(tmp) + "\n")
+    _put(digest_path(path), file_sha256(tmp) + "\n")
     os.replace(tmp, path)
     return path
 
@@ -108,7 +101,7 @@ def check(path: str | os.PathLike) -> bool:
             f"trust it, run `python -m replica.experiments.cache seal {path.parent}`; "
             "otherwise delete it, and it is computed again")
     recorded = dp.read_text().strip()
-    found = _sha256(path)
+    found = file_sha256(path)
     if found != recorded:
         warnings.warn(f"the cached file {path} is damaged (its sha256 {found[:12]}... differs "
                       f"from the recorded {recorded[:12]}...): computing it again",
@@ -133,7 +126,7 @@ def seal(folder: str | os.PathLike, suffixes=SEALED_SUFFIXES) -> list[Path]:
     done = []
     for p in _cached_files(folder, suffixes):
         if not digest_path(p).is_file():
-            _put(digest_path(p), _sha256(p) + "\n")
+            _put(digest_path(p), file_sha256(p) + "\n")
             done.append(p)
     return done
 

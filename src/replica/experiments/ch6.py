@@ -467,7 +467,7 @@ def tasks(mode: str, seed: int = 0) -> dict:
     the seeds 0 to ``n_seeds - 1`` of chapter 5, so ``seed`` must be 0. The deep learners'
     tasks need Stable-Baselines3 (the ``[rl]`` extra) and fail with an ImportError saying so
     without it."""
-    from replica.experiments.graph import plan
+    from replica.experiments.graph import subgraph
 
     if seed != 0 or isinstance(seed, bool):
         raise ValueError(f"chapter 6 runs chapter 5's seeds 0 to n_seeds - 1: seed must be 0, "
@@ -489,8 +489,7 @@ def tasks(mode: str, seed: int = 0) -> dict:
                     learning_log, (cond, peg, mode, s), deps=deps,
                     cost=1.0 if cond == "winner" else cost, group=f"ch6 {cond}", where=where)
     upstream = ch5.tasks(mode, 0)
-    out = {k: upstream[k] for k in plan(upstream, only={d for t in own.values()
-                                                        for d in t.deps})}
+    out = subgraph(upstream, {d for t in own.values() for d in t.deps})
     out.update(own)
     return out
 
@@ -517,11 +516,8 @@ def run_all(mode: str, workers: int = 2, progress: bool = True,
     """Every run of this module with the chapter 5 tasks it reads (:func:`tasks`), run by the
     book's runner (:func:`replica.experiments.graph.run`: a LocalCluster of ``workers``
     processes, this process, or the cluster at ``scheduler``); the table of tasks run."""
-    from replica.experiments import graph
-
-    return graph.run(tasks(mode), workers=workers, scheduler=scheduler, progress=progress,
-                     desc=f"ch6 {mode}",
-                     check=functools.partial(ch5.require_sources, ch5.cache_location()[1]))
+    return ch5.run_tasks(tasks(mode), workers=workers, scheduler=scheduler, progress=progress,
+                         desc=f"ch6 {mode}")
 
 
 # ---------------------------------------------------------------------------- tables

@@ -13,7 +13,6 @@ module a ``tasks(mode, seed)`` and name it here.
 
 from __future__ import annotations
 
-import functools
 import importlib
 
 import pandas as pd
@@ -74,7 +73,6 @@ def run(chapters, mode: str, seed: int = 0, *, workers: int = 2, scheduler: str 
 
     chosen = _chapters(chapters)
     graph_tasks = tasks(chosen, mode, seed)
-    return graph.run(graph_tasks, only=only, workers=workers, scheduler=scheduler,
-                     progress=progress, desc=f"{'+'.join(chosen)} {mode}",
-                     check=functools.partial(ch5.require_sources, ch5.cache_location()[1]),
-                     log=ch5.cache_dir(mode) / f"run_{'+'.join(chosen)}_s{seed}.csv")
+    return ch5.run_tasks(graph_tasks, only=only, workers=workers, scheduler=scheduler,
+                         progress=progress, desc=f"{'+'.join(chosen)} {mode}",
+                         log=ch5.cache_dir(mode) / f"run_{'+'.join(chosen)}_s{seed}.csv")

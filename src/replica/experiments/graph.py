@@ -35,7 +35,7 @@ import pandas as pd
 
 from replica.experiments import scheduler_address
 
-__all__ = ["Task", "task_name", "plan", "critical_path", "run"]
+__all__ = ["Task", "task_name", "subgraph", "plan", "critical_path", "run"]
 
 
 @dataclass(frozen=True)
@@ -92,21 +92,18 @@ def _check_tasks(tasks) -> dict:
     for k, t in tasks.items():
         if not isinstance(t, Task):
             raise TypeError(f"the task {task_name(k)!r} is a {type(t).__name__}, not a Task")
-    missing = sorted({task_name(d) for t in tasks.values() for d in t.deps} -
-                     {task_name(k) for k in tasks})
+    missing = {d for t in tasks.values() for d in t.deps} - set(tasks)
     if missing:
-        raise ValueError(f"tasks depend on tasks that are not in the graph: {missing}")
+        raise ValueError(f"tasks depend on tasks that are not in the graph: "
+                         f"{sorted(map(task_name, missing))}")
     return dict(tasks)
 
 
-def plan(tasks: Mapping, only=None) -> dict:
-    """The order and priorities of a run of ``tasks``: ``{key: (deps, priority)}``, every task
-    after its dependencies.
-
-    ``only`` keeps the given tasks (keys, or names as :func:`task_name` writes them, such as
-    ``"som/cylinder"``) and every task they depend on. A task's priority is its cost plus
-    that of the longest chain of tasks waiting on it (higher goes first), so that a cheap
-    task that unlocks a long chain goes first. A cycle is a ValueError naming a task on it."""
+def subgraph(tasks: Mapping, only=None) -> dict:
+    """The tasks of ``only`` (keys, or names as :func:`task_name` writes them, such as
+    ``"som/cylinder"``) and every task they depend on, as a graph of its own (all of
+    ``tasks`` when ``only`` is None), checked: every value a :class:`Task`, every dependency
+    in the graph."""
     todo = _check_tasks(tasks)
     if only is not None:
         if isinstance(only, str | bytes):
@@ -132,6 +129,18 @@ def plan(tasks: Mapping, only=None) -> dict:
                 keep.add(k)
                 wanted.extend(todo[k].deps)
         todo = {k: v for k, v in todo.items() if k in keep}
+    return todo
+
+
+def plan(tasks: Mapping, only=None) -> dict:
+    """The order and priorities of a run of ``tasks``: ``{key: (deps, priority)}``, every task
+    after its dependencies.
+
+    ``only`` keeps the given tasks (keys, or names as :func:`task_name` writes them, such as
+    ``"som/cylinder"``) and every task they depend on. A task's priority is its cost plus
+    that of the longest chain of tasks waiting on it (higher goes first), so that a cheap
+    task that unlocks a long chain goes first. A cycle is a ValueError naming a task on it."""
+    todo = subgraph(tasks, only)
     after: dict = {k: [] for k in todo}
     for k, t in todo.items():
         for d in t.deps:

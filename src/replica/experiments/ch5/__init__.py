@@ -94,6 +94,7 @@ from replica.experiments.ch5.graph import (
     projection,
     require_sources,
     run_all,
+    run_tasks,
     tasks,
 )
 from replica.experiments.ch5.runs import (
@@ -155,4 +156,4 @@ __all__ = ["SOM_PHASES", "OTHER_HOLE_XY", "ROTATED_HOLE_YAW_DEG", "PEGS", "Scale
            "figure_5_32", "figure_5_33", "figure_5_34", "figure_5_35", "learning_seeds",
            "cylinder_seeds", "seed_evaluations", "trial_logs", "claims", "inconclusive_orders",
            "projection", "SWEEP_LEARNER", "SWEEP_CONTROL", "SWEEP_PARAMS", "sweep", "cache_task",
-           "cache_location", "require_sources", "memoized", "named_code_key"]
+           "cache_location", "require_sources", "run_tasks", "memoized", "named_code_key"]

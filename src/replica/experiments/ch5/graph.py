@@ -39,7 +39,7 @@ from replica.experiments.ch5.runs import (
 )
 
 __all__ = ["tasks", "run_all", "critical_path", "projection", "cache_task", "cache_location",
-           "require_sources", "memoized"]
+           "require_sources", "run_tasks", "memoized"]
 
 
 def cache_location() -> tuple[str, str]:
@@ -49,17 +49,33 @@ def cache_location() -> tuple[str, str]:
     return str(_cache_root()), _source_hash()
 
 
+def require_sources(source: str) -> None:
+    """A RuntimeError unless this process runs the package sources with hash ``source``: a
+    worker whose sources differ would file its results under another hash. Every task of
+    :func:`cache_task` checks it before it runs, and :func:`run_tasks` on every worker before
+    it sends one."""
+    here = _source_hash()
+    if here != source:
+        raise RuntimeError(f"this process runs other replica sources (hash {here}) than the "
+                           f"process that declared the tasks ({source}), and the two sources "
+                           "differ in what they compute: start the workers from the same "
+                           "checkout, and restart the Python session that runs the graph "
+                           "after editing the package")
+
+
+def run_tasks(graph_tasks, *, desc: str, **kwargs) -> pd.DataFrame:
+    """:func:`replica.experiments.graph.run` of tasks of this chapter's cache (and of the
+    modules built on it), with :func:`require_sources` checked on every worker first."""
+    return graph.run(graph_tasks, desc=desc,
+                     check=functools.partial(require_sources, _source_hash()), **kwargs)
+
+
 def _in_cache(where, fn, args) -> None:
     """``fn(*args)`` under the cache root ``where[0]``; refused in a process whose package
     sources differ from the declarer's (its result would be filed under the other source
     hash)."""
     root, source = where
-    here = _source_hash()
-    if here != source:
-        raise RuntimeError(f"this process's replica sources (hash {here}) differ from those "
-                           f"of the process that declared the task ({source}): start the "
-                           "workers from the same checkout, and restart the Python session "
-                           "that runs the graph after editing the package")
+    require_sources(source)
     token = _TASK_CACHE_ROOT.set(root)
     try:
         fn(*args)
@@ -119,17 +135,6 @@ def memoized(fn=None, *, ignore=("workers", "progress")):
 
     call.memo_path = memo_path
     return call
-
-
-def require_sources(source: str) -> None:
-    """A RuntimeError unless this process runs the package sources with hash ``source``
-    (what :func:`run_all` checks on every worker before it sends a task)."""
-    here = _source_hash()
-    if here != source:
-        raise RuntimeError(f"a Dask worker runs other replica sources (hash {here}) than the "
-                           f"process that started the run ({source}); start the workers from "
-                           "the same checkout, and restart this Python session after editing "
-                           "the package")
 
 
 def tasks(mode: str, seed: int = 0) -> dict:
@@ -215,7 +220,6 @@ def run_all(mode: str, seed: int = 0, workers: int = 2, progress: bool = True,
 
     Returns the table of tasks run (``task``, ``group``, ``wall_s``, ``finished_s``), also
     written as ``run_all_s<seed>.csv`` beside the cache (the run's log, not a result)."""
-    return graph.run(tasks(mode, seed), only=only, workers=workers, scheduler=scheduler,
+    return run_tasks(tasks(mode, seed), only=only, workers=workers, scheduler=scheduler,
                      progress=progress, desc=f"ch5 {mode}",
-                     check=functools.partial(require_sources, _source_hash()),
                      log=cache_dir(mode) / f"run_all_s{seed}.csv")

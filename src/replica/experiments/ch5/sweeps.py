@@ -3,8 +3,6 @@ varied over seeds, on the chapter's random streams, as one task graph."""
 
 from __future__ import annotations
 
-import functools
-
 import pandas as pd
 
 from replica._validation import check_seed
@@ -12,9 +10,8 @@ from replica.agent import (
     PEG_ACTIONS,
     QLearner,
 )
-from replica.experiments import graph as runner
 from replica.experiments.ch5.analysis import success_per_block
-from replica.experiments.ch5.graph import cache_location, cache_task, require_sources
+from replica.experiments.ch5.graph import cache_location, cache_task, run_tasks
 from replica.experiments.ch5.runs import (
     LEARNER,
     PEGS,
@@ -128,8 +125,8 @@ def sweep(peg: str, param: str, values, *, seeds=range(3), trials: int | None = 
             graph[("seed", s, "sweep", peg, param, v, n)] = cache_task(
                 _sweep_task, (peg, param, v, n, mode, s), deps=(som,), cost=cost,
                 group="sweep", where=where)
-    runner.run(graph, workers=workers, scheduler=scheduler, progress=progress,
-               desc=f"sweep {peg} {param}", check=functools.partial(require_sources, where[1]))
+    run_tasks(graph, workers=workers, scheduler=scheduler, progress=progress,
+              desc=f"sweep {peg} {param}")
     rows = []
     for s in seeds:
         for v in values:

@@ -330,7 +330,7 @@ def tasks(mode: str, seed: int = 0) -> dict:
     read (the square's and the triangle's maps, from
     :func:`replica.experiments.ch5.tasks`)."""
     from replica.experiments import ch5
-    from replica.experiments.graph import plan
+    from replica.experiments.graph import subgraph
 
     sc = scale(mode)
     where = ch5.cache_location()
@@ -353,8 +353,8 @@ def tasks(mode: str, seed: int = 0) -> dict:
         own[("diag", "drift", peg)] = (learnt_vs_random_of, (peg,), (("learn", peg),),
                                        3 * sc.oracle_trials * 30.0)
     upstream = ch5.tasks(mode, seed)
-    out = {k: upstream[k] for k in plan(upstream, only=[(kind, p) for p in ("square", "triangle")
-                                                        for kind in ("som", "learn")])}
+    out = subgraph(upstream, [(kind, p) for p in ("square", "triangle")
+                              for kind in ("som", "learn")])
     for k, (fn, args, deps, cost) in own.items():
         # the sensing measurements take no mode (their own scale), the others end in it
         args = (*args, seed) if k[1] in ("memory", "spread") else (*args, mode, seed)
