@@ -1,0 +1,194 @@
+"""Which mechanism of the cell would let the torques tell the yaw sign, and what it costs random
+capture: a map of the identified cell's compliances, one parameter at a time, measured with
+random controllers and sensing only (no learning result enters it).
+
+The identified cell (:func:`replica.experiments.ch5_calibration.identified_setting`) meets the
+random-capture targets, but its torques at rest tell the square's yaw sign barely above chance
+(``data/calibration/information-10.csv``), and the learner needs it. This module varies the
+mechanisms that could carry the sign into the torques or forgive it, each across its physical
+range (``src/replica/tasks/zebra/assets/UNKNOWNS.md``), the others held at the identified
+values:
+
+- the grasp's tilt stiffness (rows 1a, 1b): an edge or corner that drops into the hole and
+  meets the wall;
+- the grasp's twist stiffness (1c): a peg that turns in the fingers absorbs the wall's torque
+  about its axis, a stiff one keeps it in Mz;
+- the controller's torque-to-yaw accommodation (3a): the yaw error corrects itself near the
+  hole, and the torque that would tell its sign is spent turning the peg.
+
+For each setting (:data:`MECHANISMS`) and peg, :func:`mechanism_map` runs seeded random trials
+cut at the thesis's short timeout (20 s, where the thesis gives the square's random rate as
+15%) and reports the random rate with its 95% interval, and what the readings at rest tell of
+the direction to the hole and of the yaw sign (the classifier of
+:func:`replica.experiments.ch5_diagnostics.state_information`, over all three torques and over
+Mz alone), against chance. Every setting walks the same starts.
+
+    python -m replica.experiments.ch5_mechanism --trials 100 --workers 1
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from replica._project import project_root
+
+__all__ = ["MECHANISMS", "TIMEOUT", "MAP", "mechanism_settings", "mechanism_map",
+           "mechanism_summary", "read_map"]
+
+#: the settings of the map: name -> (the parameter varied, or "combined"/"identified", and the
+#: values set over the identified cell). One parameter at a time across its range, then two
+#: combinations the fidelity review names: a compliant tilt with a stiff twist and no
+#: accommodation (the edge engages, the peg cannot turn away from the wall's torque), and the
+#: grasp stiff in both (the rigid grasp's compliances with the other identified values).
+MECHANISMS: dict = {
+    "identified": ("identified", {}),
+    "tilt 0.5": ("grasp_stiffness", {"grasp_stiffness": 0.5}),
+    "tilt 2": ("grasp_stiffness", {"grasp_stiffness": 2.0}),
+    "tilt 50": ("grasp_stiffness", {"grasp_stiffness": 50.0}),
+    "twist 1": ("grasp_twist_stiffness", {"grasp_twist_stiffness": 1.0}),
+    "twist 4": ("grasp_twist_stiffness", {"grasp_twist_stiffness": 4.0}),
+    "twist 50": ("grasp_twist_stiffness", {"grasp_twist_stiffness": 50.0}),
+    "twist 200": ("grasp_twist_stiffness", {"grasp_twist_stiffness": 200.0}),
+    "accommodation 0.1": ("rotational_gain", {"rotational_gain": 0.1}),
+    "accommodation 1": ("rotational_gain", {"rotational_gain": 1.0}),
+    "accommodation 3": ("rotational_gain", {"rotational_gain": 3.0}),
+    "accommodation 10": ("rotational_gain", {"rotational_gain": 10.0}),
+    "tilt 0.5, twist 200, accommodation 0.1": (
+        "combined", {"grasp_stiffness": 0.5, "grasp_twist_stiffness": 200.0,
+                     "rotational_gain": 0.1}),
+    "tilt 50, twist 200, accommodation 0.1": (
+        "combined", {"grasp_stiffness": 50.0, "grasp_twist_stiffness": 200.0,
+                     "rotational_gain": 0.1}),
+}
+
+#: the random trials' timeout (s): the thesis's short one (Sect. 5.3.2's 15% for the square)
+TIMEOUT = 20.0
+
+#: the committed map, 100 trials per setting and peg
+MAP = Path("data") / "calibration" / "mechanism.csv"
+
+_PEGS = ("cylinder", "square", "triangle")
+_TORQUES = {"Mx, My, Mz": ("Mx", "My", "Mz"), "Mz": ("Mz",)}
+
+
+def mechanism_settings(names=None) -> dict:
+    """``{name: Setting}`` of :data:`MECHANISMS` (all of them, or those in ``names``), each
+    over the identified cell."""
+    from replica.experiments.ch5_calibration import Setting
+    names = list(MECHANISMS) if names is None else list(names)
+    bad = [n for n in names if n not in MECHANISMS]
+    if bad or not names:
+        raise ValueError(f"unknown mechanism settings {bad}; expected some of "
+                         f"{list(MECHANISMS)}")
+    return {n: Setting.of(MECHANISMS[n][1], physics=None, base="identified") for n in names}
+
+
+def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval of ``k`` successes in ``n`` trials."""
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return float(c - h), float(c + h)
+
+
+def _measure(job) -> list[dict]:
+    """One setting and peg: the random rate within :data:`TIMEOUT` and the information rows."""
+    from replica.experiments.ch5_diagnostics import sensing_samples, state_information
+    name, peg, trials, seed = job
+    setting = mechanism_settings([name])[name]
+    samples = sensing_samples(setting.env(peg, TIMEOUT), trials, seed=[seed, 19, _PEGS.index(peg)])
+    ok = samples.groupby("trial")["success"].first()
+    # a trial that starts inside the hole has no perception, and counts as a success
+    k, n = int(ok.sum()) + trials - int(ok.size), trials
+    lo, hi = _wilson(k, n)
+    parameter, values = MECHANISMS[name]
+    base = {"setting": name, "parameter": parameter,
+            "value": float(next(iter(values.values()))) if len(values) == 1 else np.nan,
+            "peg": peg, "trials": n, "random_20s": k / n, "random_20s_lo": lo,
+            "random_20s_hi": hi}
+    rows = []
+    for label, cols in _TORQUES.items():
+        t = state_information(samples, columns=cols, random_state=seed)
+        for r in t[t["source"] == "raw torques"].itertuples():
+            if peg == "cylinder" and r.target == "yaw_sign":
+                continue
+            rows.append({**base, "target": r.target, "torques": label, "n": int(r.n),
+                         "chance": float(r.chance), "accuracy": float(r.accuracy)})
+    return rows
+
+
+def mechanism_map(names=None, pegs=("square", "triangle"), trials: int = 100, seed: int = 0,
+                  workers=None, progress: bool = True) -> pd.DataFrame:
+    """The map: one row per setting (``names`` of :data:`MECHANISMS`, default all), peg,
+    target (``octant``, ``yaw_sign``) and set of torques (all three, Mz alone).
+
+    Columns: ``setting``, ``parameter`` and ``value`` (the one varied; NaN for a combination),
+    ``peg``, ``trials``, ``random_20s`` with its Wilson 95% interval (``random_20s_lo``,
+    ``random_20s_hi``), ``target``, ``torques``, ``n`` (perceptions in contact), ``chance``,
+    ``accuracy`` (cross-validated, folds grouped by trial). Each (setting, peg) is an
+    independent task of :func:`replica.experiments.map_tasks`; trial ``k`` starts from the
+    same seed in every setting."""
+    from replica._validation import check_seed
+    from replica.experiments import map_tasks
+    check_seed(seed)
+    if not (isinstance(trials, int) and not isinstance(trials, bool) and trials >= 2):
+        raise ValueError(f"trials must be an integer of at least 2, got {trials!r}")
+    pegs = list(pegs)
+    bad = [p for p in pegs if p not in _PEGS]
+    if bad or not pegs:
+        raise ValueError(f"unknown pegs {bad}; expected some of {list(_PEGS)}")
+    names = list(mechanism_settings(names))
+    jobs = [(n, p, trials, seed) for n in names for p in pegs]
+    out = map_tasks(_measure, jobs, workers=workers, desc="mechanism map", progress=progress)
+    return pd.DataFrame([r for rows in out for r in rows])
+
+
+def mechanism_summary(table: pd.DataFrame) -> pd.DataFrame:
+    """The map for reading: one row per peg and setting, the random rate within 20 s and each
+    target's accuracy above chance (points), over all torques and over Mz alone."""
+    need = {"setting", "peg", "random_20s", "target", "torques", "chance", "accuracy"}
+    if missing := need - set(table.columns):
+        raise ValueError(f"the table lacks columns {sorted(missing)}; use mechanism_map")
+    t = table.assign(lift=100 * (table["accuracy"] - table["chance"]))
+    wide = t.pivot_table(index=["peg", "setting"], columns=["target", "torques"], values="lift",
+                         sort=False)
+    wide.columns = [f"{target} over chance, {torques} (points)" for target, torques in
+                    wide.columns]
+    rate = t.groupby(["peg", "setting"], sort=False)["random_20s"].first().mul(100)
+    wide.insert(0, "random within 20 s (%)", rate)
+    return wide.reset_index()
+
+
+def read_map(path: Path | None = None) -> pd.DataFrame:
+    """The committed map (:data:`MAP`)."""
+    path = project_root() / MAP if path is None else Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} not found; python -m replica.experiments.ch5_mechanism "
+                                f"writes it")
+    return pd.read_csv(path)
+
+
+def main(argv=None) -> pd.DataFrame:
+    ap = argparse.ArgumentParser(description="map the identified cell's compliances against "
+                                             "random capture and the torques' information")
+    ap.add_argument("--trials", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--pegs", nargs="+", default=["square", "triangle"])
+    ap.add_argument("--out", type=Path, default=None, help=f"default: {MAP}")
+    args = ap.parse_args(argv)
+    t = mechanism_map(pegs=args.pegs, trials=args.trials, seed=args.seed, workers=args.workers)
+    out = project_root() / MAP if args.out is None else args.out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    t.to_csv(out, index=False, float_format="%.4f")
+    print(mechanism_summary(t).round(1).to_string())
+    return t
+
+
+if __name__ == "__main__":
+    main()

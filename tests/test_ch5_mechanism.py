@@ -1,0 +1,73 @@
+"""The map of the identified cell's compliances: its settings, its table and its errors."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import pytest
+
+from replica.experiments import ch5_calibration as cal
+from replica.experiments import ch5_mechanism as mech
+
+
+def test_settings_vary_one_parameter_over_the_identified_cell_inside_its_range():
+    ranges = {p.name: (p.low, p.high) for p in cal.PARAMETERS}
+    settings = mech.mechanism_settings()
+    assert set(settings) == set(mech.MECHANISMS)
+    assert settings["identified"] == cal.identified_setting()
+    for name, (parameter, values) in mech.MECHANISMS.items():
+        assert settings[name].base == "identified"
+        assert dict(settings[name].values) == values
+        if parameter not in ("identified", "combined"):
+            assert list(values) == [parameter]
+        for k, v in values.items():
+            assert ranges[k][0] <= v <= ranges[k][1]
+
+
+def test_unknown_settings_pegs_trials_and_seeds_are_refused():
+    with pytest.raises(ValueError, match="unknown mechanism settings \\['twist 7'\\]"):
+        mech.mechanism_settings(["twist 7"])
+    with pytest.raises(ValueError, match="unknown mechanism settings"):
+        mech.mechanism_settings([])
+    with pytest.raises(ValueError, match="unknown pegs \\['hexagon'\\]"):
+        mech.mechanism_map(["identified"], pegs=["hexagon"], trials=2)
+    with pytest.raises(ValueError, match="trials must be an integer of at least 2"):
+        mech.mechanism_map(["identified"], trials=1)
+    with pytest.raises(ValueError, match="seed"):
+        mech.mechanism_map(["identified"], trials=2, seed=-1)
+
+
+def test_wilson_interval_known_values():
+    lo, hi = mech._wilson(15, 100)
+    assert lo == pytest.approx(0.0930, abs=5e-4) and hi == pytest.approx(0.2328, abs=5e-4)
+    lo, hi = mech._wilson(0, 4)
+    assert lo == pytest.approx(0.0, abs=1e-12) and hi == pytest.approx(0.4899, abs=5e-4)
+
+
+def test_map_is_seeded_and_summarised_per_setting():
+    a = mech.mechanism_map(["identified", "twist 200"], pegs=["square"], trials=4, workers=1,
+                           progress=False)
+    # the same seed gives the same rows, whichever other settings run beside it
+    b = mech.mechanism_map(["twist 200"], pegs=["square"], trials=4, workers=1, progress=False)
+    pd.testing.assert_frame_equal(a[a["setting"] == "twist 200"].reset_index(drop=True), b)
+    assert set(a["setting"]) == {"identified", "twist 200"}
+    assert set(zip(a["target"], a["torques"], strict=True)) == {
+        ("octant", "Mx, My, Mz"), ("octant", "Mz"), ("yaw_sign", "Mx, My, Mz"),
+        ("yaw_sign", "Mz")}
+    assert ((a["random_20s_lo"] <= a["random_20s"]) & (a["random_20s"] <= a["random_20s_hi"])
+            ).all()
+    assert math.isnan(a.loc[a["setting"] == "identified", "value"].iloc[0])
+    assert (a.loc[a["setting"] == "twist 200", "value"] == 200.0).all()
+    s = mech.mechanism_summary(a)
+    assert list(s["setting"]) == ["identified", "twist 200"]
+    row = a[(a["setting"] == "twist 200") & (a["target"] == "yaw_sign") & (a["torques"] == "Mz")]
+    assert s.loc[1, "yaw_sign over chance, Mz (points)"] == pytest.approx(
+        100 * (row["accuracy"].iloc[0] - row["chance"].iloc[0]))
+    with pytest.raises(ValueError, match="lacks columns"):
+        mech.mechanism_summary(a.drop(columns="accuracy"))
+
+
+def test_read_map_says_how_to_write_a_missing_map(tmp_path):
+    with pytest.raises(FileNotFoundError, match="ch5_mechanism writes it"):
+        mech.read_map(tmp_path / "none.csv")
