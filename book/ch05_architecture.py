@@ -28,6 +28,7 @@ from replica.book import claims, plotting
 from replica.experiments import ch5, ch5_cell, chapters
 from replica.experiments import ch5_calibration as cal
 from replica.experiments import ch5_diagnostics as diag
+from replica.experiments import ch5_mechanism as mech
 from replica.tasks.zebra import KGF, ControlParams, Scene, render
 
 run = replica.book.figures.begin("ch05_architecture", mode=mode, seed=seed,
@@ -315,6 +316,34 @@ if cal.journal_path().exists() and (cal.journal_path().parent / cal.IDENTIFIED.n
     if info_csv.exists():
         replica.book.figures.save(cal.information_pivot(pd.read_csv(info_csv)).round(3),
                                   "ch5.2-cell-information")
+
+# %% [markdown]
+# Which mechanism would let the torques tell the yaw sign, and what would it cost random
+# capture? The mechanism map (`replica.experiments.ch5_mechanism`) varies the identified
+# cell's grasp tilt, grasp twist and torque-to-yaw accommodation one at a time across their
+# physical ranges, and two combinations (a compliant tilt with a stiff twist and no
+# accommodation; the grasp stiff in both), and measures, on the same seeded random starts in
+# every setting, the random rate within 20 s and what the readings at rest tell of the octant
+# and of the yaw sign (the classifier above, on all three torques and on Mz alone). No learning
+# enters it. The map is committed (`data/calibration/mechanism.csv`; `python -m
+# replica.experiments.ch5_mechanism` writes it) and read here.
+
+# %%
+if (cal.journal_path().parent / mech.MAP.name).exists():
+    mech_summary = mech.mechanism_summary(mech.read_map())
+    replica.book.figures.save(mech_summary.round(1), "ch5.2-mechanism-map")
+    replica.book.figures.save(plotting.mechanism_scatter(
+        mech_summary, {"square": float(thesis.loc["c5.3-sq-random-20s", "thesis"])},
+        "random capture against the yaw sign's information, per setting"),
+        "ch5.2-mechanism-map")
+    _yaw = "yaw_sign over chance, Mx, My, Mz (points)"
+    for _peg, _g in mech_summary.groupby("peg", sort=False):
+        _best = _g.loc[_g[_yaw].idxmax()]
+        _ident = _g[_g["setting"] == "identified"].iloc[0]
+        print(f"{_peg}: the most yaw-sign information above chance is {_best[_yaw]:.1f} points "
+              f"({_best['setting']}; random within 20 s {_best['random within 20 s (%)']:.0f}%),"
+              f" against {_ident[_yaw]:.1f} points for the identified cell "
+              f"({_ident['random within 20 s (%)']:.0f}%)")
 
 # %% [markdown]
 # ## Sect. 5.3: learning to insert

@@ -71,3 +71,23 @@ def test_map_is_seeded_and_summarised_per_setting():
 def test_read_map_says_how_to_write_a_missing_map(tmp_path):
     with pytest.raises(FileNotFoundError, match="ch5_mechanism writes it"):
         mech.read_map(tmp_path / "none.csv")
+
+
+def test_the_scatter_labels_each_setting_per_peg():
+    from replica.book import plotting
+    rows = []
+    for peg in ("square", "triangle"):
+        for k, name in enumerate(("identified", "twist 200")):
+            for target in ("octant", "yaw_sign"):
+                for torques in ("Mx, My, Mz", "Mz"):
+                    rows.append({"setting": name, "peg": peg, "random_20s": 0.1 * (k + 1),
+                                 "target": target, "torques": torques, "chance": 0.5,
+                                 "accuracy": 0.5 + 0.1 * k})
+    s = mech.mechanism_summary(pd.DataFrame(rows))
+    assert list(s["random within 20 s (%)"]) == pytest.approx([10, 20, 10, 20])
+    fig = plotting.mechanism_scatter(s, thesis_pct={"square": 15.0}, title="map")
+    axes = fig.axes
+    assert [a.get_title() for a in axes] == ["square", "triangle"]
+    assert sorted(t.get_text() for t in axes[0].texts) == ["identified", "twist 200"]
+    assert axes[0].get_legend() is not None and axes[1].get_legend() is None
+    assert axes[0].lines[0].get_ydata() == pytest.approx([0.0, 10.0])

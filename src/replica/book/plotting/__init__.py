@@ -12,6 +12,7 @@ from replica.book.plotting.cell import (
     condition_curves,
     information_bars,
     insertion_times,
+    mechanism_scatter,
     policy_map,
     seed_curves,
     som_in_torque_space,
@@ -49,4 +50,4 @@ __all__ = ["som_grid", "class_densities_1d", "data_and_maps_2d", "thesis_vs_repl
            "activation_snapshots", "CLASS_COLOURS", "CITED_TABLE_3_1", "som_in_torque_space",
            "voronoi_slice", "insertion_times", "success_blocks", "success_vs_time", "policy_map",
            "capture_sensitivity", "torque_map", "information_bars", "seed_curves",
-           "condition_curves", "calibration_history", "TORQUE_PLANES"]
+           "condition_curves", "calibration_history", "mechanism_scatter", "TORQUE_PLANES"]

@@ -10,6 +10,7 @@ import numpy as np
 __all__ = ["som_in_torque_space", "voronoi_slice", "insertion_times", "success_blocks",
            "success_vs_time", "policy_map", "capture_sensitivity", "torque_map",
            "information_bars", "seed_curves", "condition_curves", "calibration_history",
+           "mechanism_scatter",
            "TORQUE_PLANES", "_TORQUE_NAMES"]
 
 
@@ -304,3 +305,27 @@ def calibration_history(hist, title=None) -> plt.Figure:
         ax.set_title(title)
     fig.tight_layout()
     return fig
+
+
+def mechanism_scatter(summary, thesis_pct=None, title=None) -> plt.Figure:
+    """The mechanism map (:func:`replica.experiments.ch5_mechanism.mechanism_summary`): per
+    peg, each setting's random rate within 20 s against what all three torques tell of the yaw
+    sign above chance, labelled by setting; ``thesis_pct`` ({peg: %}) draws the thesis's
+    random rate."""
+    ycol = "yaw_sign over chance, Mx, My, Mz (points)"
+    pegs = [p for p in summary["peg"].unique() if ycol in summary.columns]
+    fig, axes = plt.subplots(1, len(pegs), figsize=(5.6 * len(pegs), 4.0), sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, peg in zip(axes, pegs):
+        s = summary[summary["peg"] == peg]
+        ax.plot(s["random within 20 s (%)"], s[ycol], "o", ms=5)
+        for _, r in s.iterrows():
+            ax.annotate(r["setting"], (r["random within 20 s (%)"], r[ycol]), fontsize=6,
+                        xytext=(3, 2), textcoords="offset points")
+        if thesis_pct and peg in thesis_pct:
+            ax.axvline(thesis_pct[peg], color="tab:red", lw=1.2, alpha=0.7,
+                       label="thesis, random within 20 s")
+            ax.legend(fontsize=7)
+        ax.axhline(0, color="0.7", lw=0.6)
+        ax.set(xlabel="random insertions within 20 s (%)", title=peg)
+    return _finish_panels(fig, axes, "yaw sign: accuracy above chance (points)", title)
