@@ -326,7 +326,10 @@ if cal.journal_path().exists() and (cal.journal_path().parent / cal.IDENTIFIED.n
 # every setting, the random rate within 20 s and what the readings at rest tell of the octant
 # and of the yaw sign (the classifier above, on all three torques and on Mz alone). No learning
 # enters it. The map is committed (`data/calibration/mechanism.csv`; `python -m
-# replica.experiments.ch5_mechanism` writes it) and read here.
+# replica.experiments.ch5_mechanism` writes it) and read here. Where the torques tell nothing,
+# the classifier's cross-validated accuracy falls a few points below chance (its folds are
+# grouped by trial), so read differences of about 5 points as noise; 100 trials give the random
+# rate to about ±8 points (the table's Wilson interval).
 
 # %%
 if (cal.journal_path().parent / mech.MAP.name).exists():
