@@ -340,13 +340,18 @@ if (cal.journal_path().parent / mech.MAP.name).exists():
         "random capture against the yaw sign's information, per setting"),
         "ch5.2-mechanism-map")
     _yaw = "yaw_sign over chance, Mx, My, Mz (points)"
+    _joint = "octant x yaw_sign over chance, Mx, My, Mz (points)"
     for _peg, _g in mech_summary.groupby("peg", sort=False):
-        _best = _g.loc[_g[_yaw].idxmax()]
         _ident = _g[_g["setting"] == "identified"].iloc[0]
-        print(f"{_peg}: the most yaw-sign information above chance is {_best[_yaw]:.1f} points "
-              f"({_best['setting']}; random within 20 s {_best['random within 20 s (%)']:.0f}%),"
-              f" against {_ident[_yaw]:.1f} points for the identified cell "
-              f"({_ident['random within 20 s (%)']:.0f}%)")
+        for _col, _what in ((_yaw, "the yaw sign"), (_joint, "the octant and the yaw sign "
+                                                               "together")):
+            if _col not in _g.columns:      # a map written before it had this target
+                continue
+            _best = _g.loc[_g[_col].idxmax()]
+            print(f"{_peg}: the torques tell {_what} best in '{_best['setting']}': "
+                  f"{_best[_col]:.1f} points above chance (random within 20 s "
+                  f"{_best['random within 20 s (%)']:.0f}%), against {_ident[_col]:.1f} points "
+                  f"in the identified cell ({_ident['random within 20 s (%)']:.0f}%)")
 
 # %% [markdown]
 # ## Sect. 5.3: learning to insert

@@ -53,8 +53,13 @@ def test_map_is_seeded_and_summarised_per_setting():
     pd.testing.assert_frame_equal(a[a["setting"] == "twist 200"].reset_index(drop=True), b)
     assert set(a["setting"]) == {"identified", "twist 200"}
     assert set(zip(a["target"], a["torques"], strict=True)) == {
-        ("octant", "Mx, My, Mz"), ("octant", "Mz"), ("yaw_sign", "Mx, My, Mz"),
-        ("yaw_sign", "Mz")}
+        (t, m) for t in ("octant", "yaw_sign", "octant x yaw_sign")
+        for m in ("Mx, My, Mz", "Mz")}
+    joint = a[a["target"] == "octant x yaw_sign"]
+    sign = a[a["target"] == "yaw_sign"]
+    # the joint target is read on the perceptions of the yaw sign, with 16 classes at most
+    assert (joint["n"].to_numpy() == sign["n"].to_numpy()).all()
+    assert (joint["chance"] <= sign["chance"].to_numpy()).all()
     assert ((a["random_20s_lo"] <= a["random_20s"]) & (a["random_20s"] <= a["random_20s_hi"])
             ).all()
     assert math.isnan(a.loc[a["setting"] == "identified", "value"].iloc[0])

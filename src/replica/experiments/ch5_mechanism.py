@@ -19,7 +19,8 @@ values:
 For each setting (:data:`MECHANISMS`) and peg, :func:`mechanism_map` runs seeded random trials
 cut at the thesis's short timeout (20 s, where the thesis gives the square's random rate as
 15%) and reports the random rate with its 95% interval, and what the readings at rest tell of
-the direction to the hole and of the yaw sign (the classifier of
+the direction to the hole, of the yaw sign, and of the two together (the state the learner
+needs; the classifier of
 :func:`replica.experiments.ch5_diagnostics.state_information`, over all three torques and over
 Mz alone), against chance. Every setting walks the same starts.
 
@@ -96,6 +97,23 @@ def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return float(c - h), float(c + h)
 
 
+def _joint_rows(samples: pd.DataFrame, seed: int) -> list[dict]:
+    """What the readings at rest tell of the octant and the yaw sign together (the 16 classes
+    of the state the learner needs; perceptions in contact with ``|yaw error| > 1`` degree, as
+    for the yaw sign), per set of torques."""
+    from replica.agent import offset_octant
+    from replica.experiments.ch5_diagnostics import CONTACT_FZ, grouped_accuracy
+    d = samples[(samples["Fz"] < CONTACT_FZ) & (samples["yaw_error"].abs() > 1.0)]
+    y = 2 * offset_octant(d["dx"], d["dy"]) + (d["yaw_error"].to_numpy() > 0)
+    if len(d) < 10 or len(np.unique(y)) < 2:
+        return []
+    chance = float(np.unique(y, return_counts=True)[1].max() / len(y))
+    return [{"target": "octant x yaw_sign", "torques": label, "n": int(len(d)), "chance": chance,
+             "accuracy": grouped_accuracy(d[list(cols)].to_numpy(), y, d["trial"].to_numpy(),
+                                          seed)}
+            for label, cols in _TORQUES.items()]
+
+
 def _measure(job) -> list[dict]:
     """One setting and peg: the random rate within :data:`TIMEOUT` and the information rows."""
     from replica.experiments.ch5_diagnostics import sensing_samples, state_information
@@ -119,13 +137,16 @@ def _measure(job) -> list[dict]:
                 continue
             rows.append({**base, "target": r.target, "torques": label, "n": int(r.n),
                          "chance": float(r.chance), "accuracy": float(r.accuracy)})
+    if peg != "cylinder":
+        rows += [{**base, **r} for r in _joint_rows(samples, seed)]
     return rows
 
 
 def mechanism_map(names=None, pegs=("square", "triangle"), trials: int = 100, seed: int = 0,
                   workers=None, progress: bool = True) -> pd.DataFrame:
     """The map: one row per setting (``names`` of :data:`MECHANISMS`, default all), peg,
-    target (``octant``, ``yaw_sign``) and set of torques (all three, Mz alone).
+    target (``octant``, ``yaw_sign``, and the two together, ``octant x yaw_sign``: the 16
+    classes of the state the learner needs) and set of torques (all three, Mz alone).
 
     Columns: ``setting``, ``parameter`` and ``value`` (the one varied; NaN for a combination),
     ``peg``, ``trials``, ``random_20s`` with its Wilson 95% interval (``random_20s_lo``,

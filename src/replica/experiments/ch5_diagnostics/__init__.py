@@ -77,6 +77,7 @@ from replica.experiments.ch5_diagnostics.sensing import (
     angle_segment_occupancy,
     conditional_entropy_bits,
     entropy_bits,
+    grouped_accuracy,
     information_summary,
     reading_spread,
     sensing_memory,
@@ -99,4 +100,4 @@ __all__ = ["SAMPLE_COLUMNS", "CONTACT_FZ", "sensing_samples", "entropy_bits",
            "Scale", "SCALES", "VARIANTS", "scale", "variant_samples", "variant_perception",
            "information_table", "oracle_log", "oracle_rates", "markov_run", "ablation_run",
            "ablation_table", "torque_maps", "tasks", "success_by_start",
-           "learnt_vs_random", "SPREAD_STREAMS", "learnt_vs_random_of"]
+           "learnt_vs_random", "SPREAD_STREAMS", "learnt_vs_random_of", "grouped_accuracy"]

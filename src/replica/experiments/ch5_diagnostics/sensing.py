@@ -24,7 +24,7 @@ __all__ = ["SAMPLE_COLUMNS", "CONTACT_FZ", "sensing_samples", "entropy_bits",
            "conditional_entropy_bits", "state_information", "unit_directions",
            "angle_segment_occupancy", "torque_map", "sensing_memory", "reading_spread",
            "support_centroid", "uniform_pressure_torques", "spread_summary",
-           "information_summary"]
+           "information_summary", "grouped_accuracy"]
 
 SAMPLE_COLUMNS = ("trial", "step", "Mx", "My", "Mz", "Fz", "loc_x", "loc_y", "loc_yaw",
                   "dx", "dy", "yaw_error", "n_contacts", "success")
@@ -113,6 +113,15 @@ def _classifier_accuracy(X, y, groups, random_state=0) -> float:
     clf = HistGradientBoostingClassifier(max_iter=40, max_leaf_nodes=15,
                                          random_state=random_state)
     return float(cross_val_score(clf, X, y, groups=groups, cv=cv).mean())
+
+
+def grouped_accuracy(X, y, groups, random_state=0) -> float:
+    """The cross-validated accuracy of :func:`state_information`'s classifier (gradient
+    boosting, 40 iterations of 15 leaves) predicting ``y`` from ``X``, 5-fold with folds grouped
+    by ``groups`` (the trial; fewer folds when fewer groups); NaN with fewer than 2 groups or
+    classes."""
+    return _classifier_accuracy(np.asarray(X, dtype=float), np.asarray(y),
+                                np.asarray(groups), random_state)
 
 
 def state_information(samples: pd.DataFrame, perception=None, *, min_yaw_deg: float = 1.0,
