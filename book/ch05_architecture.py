@@ -345,8 +345,6 @@ if (cal.journal_path().parent / mech.MAP.name).exists():
         _ident = _g[_g["setting"] == "identified"].iloc[0]
         for _col, _what in ((_yaw, "the yaw sign"), (_joint, "the octant and the yaw sign "
                                                                "together")):
-            if _col not in _g.columns:      # a map written before it had this target
-                continue
             _best = _g.loc[_g[_col].idxmax()]
             print(f"{_peg}: the torques tell {_what} best in '{_best['setting']}': "
                   f"{_best[_col]:.1f} points above chance (random within 20 s "

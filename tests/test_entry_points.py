@@ -77,6 +77,7 @@ NOT_REACHED = {
     "replica.experiments.ch5_diagnostics.runs.learnt_vs_random_of",
     "replica.experiments.ch5_diagnostics.runs.variant_perception",
     "replica.experiments.ch5_diagnostics.runs.variant_samples",
+    "replica.experiments.ch5_diagnostics.sensing.information_rows",
     "replica.experiments.ch5_diagnostics.sensing.sensing_samples",
     "replica.experiments.ch5_diagnostics.sensing.spread_summary",
     "replica.experiments.ch5_diagnostics.sensing.support_centroid",

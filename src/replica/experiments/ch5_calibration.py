@@ -369,7 +369,7 @@ def information(settings: dict, pegs=("square", "triangle"), trials: int = 100,
     :func:`replica.experiments.ch5_diagnostics.state_information`'s classifier over each set
     of :data:`TORQUE_SETS`, against chance. Columns ``cell``, ``peg``, ``target``,
     ``torques``, ``n``, ``chance``, ``accuracy``."""
-    from replica.experiments.ch5_diagnostics import sensing_samples, state_information
+    from replica.experiments.ch5_diagnostics import information_rows, sensing_samples
     if not settings:
         raise ValueError("settings must name at least one cell")
     bad = [p for p in pegs if p not in PEGS]
@@ -380,15 +380,10 @@ def information(settings: dict, pegs=("square", "triangle"), trials: int = 100,
         for peg in pegs:
             samples = sensing_samples(setting.env(peg, INFORMATION_TIMEOUT), trials,
                                       seed=[seed, 17, PEGS.index(peg)])
-            for label, cols in TORQUE_SETS.items():
-                t = state_information(samples, columns=cols, random_state=seed)
-                for r in t[t["source"] == "raw torques"].itertuples():
-                    if peg == "cylinder" and r.target == "yaw_sign":
-                        continue
-                    rows.append({"cell": name, "peg": peg, "target": r.target,
-                                 "torques": label, "n": int(r.n), "chance": float(r.chance),
-                                 "accuracy": float(r.accuracy)})
+            rows += [{"cell": name, "peg": peg, **r}
+                     for r in information_rows(samples, peg, TORQUE_SETS, seed)]
     return pd.DataFrame(rows)
+
 
 
 #: the identified cell's record, beside the journal: the chosen point, its values, and the

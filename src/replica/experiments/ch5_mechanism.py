@@ -72,8 +72,8 @@ TIMEOUT = 20.0
 #: the committed map, 100 trials per setting and peg
 MAP = Path("data") / "calibration" / "mechanism.csv"
 
-_PEGS = ("cylinder", "square", "triangle")
-_TORQUES = {"Mx, My, Mz": ("Mx", "My", "Mz"), "Mz": ("Mz",)}
+#: the sets of torques the map reads (of the calibration's ``TORQUE_SETS``)
+_TORQUES = ("Mx, My, Mz", "Mz")
 
 
 def mechanism_settings(names=None) -> dict:
@@ -88,13 +88,11 @@ def mechanism_settings(names=None) -> dict:
     return {n: Setting.of(MECHANISMS[n][1], physics=None, base="identified") for n in names}
 
 
-def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """The Wilson score interval of ``k`` successes in ``n`` trials."""
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return float(c - h), float(c + h)
+def _wilson(k: int, n: int) -> tuple[float, float]:
+    """The Wilson score 95% interval of ``k`` successes in ``n`` trials (scipy's)."""
+    from scipy.stats import binomtest
+    ci = binomtest(k, n).proportion_ci(0.95, method="wilson")
+    return float(ci.low), float(ci.high)
 
 
 def _joint_rows(samples: pd.DataFrame, seed: int) -> list[dict]:
@@ -102,6 +100,7 @@ def _joint_rows(samples: pd.DataFrame, seed: int) -> list[dict]:
     of the state the learner needs; perceptions in contact with ``|yaw error| > 1`` degree, as
     for the yaw sign), per set of torques."""
     from replica.agent import offset_octant
+    from replica.experiments.ch5_calibration import TORQUE_SETS
     from replica.experiments.ch5_diagnostics import CONTACT_FZ, grouped_accuracy
     d = samples[(samples["Fz"] < CONTACT_FZ) & (samples["yaw_error"].abs() > 1.0)]
     y = 2 * offset_octant(d["dx"], d["dy"]) + (d["yaw_error"].to_numpy() > 0)
@@ -109,17 +108,18 @@ def _joint_rows(samples: pd.DataFrame, seed: int) -> list[dict]:
         return []
     chance = float(np.unique(y, return_counts=True)[1].max() / len(y))
     return [{"target": "octant x yaw_sign", "torques": label, "n": int(len(d)), "chance": chance,
-             "accuracy": grouped_accuracy(d[list(cols)].to_numpy(), y, d["trial"].to_numpy(),
-                                          seed)}
-            for label, cols in _TORQUES.items()]
+             "accuracy": grouped_accuracy(d[list(TORQUE_SETS[label])].to_numpy(), y,
+                                          d["trial"].to_numpy(), seed)}
+            for label in _TORQUES]
 
 
 def _measure(job) -> list[dict]:
     """One setting and peg: the random rate within :data:`TIMEOUT` and the information rows."""
-    from replica.experiments.ch5_diagnostics import sensing_samples, state_information
+    from replica.experiments.ch5_calibration import PEGS, TORQUE_SETS
+    from replica.experiments.ch5_diagnostics import information_rows, sensing_samples
     name, peg, trials, seed = job
     setting = mechanism_settings([name])[name]
-    samples = sensing_samples(setting.env(peg, TIMEOUT), trials, seed=[seed, 19, _PEGS.index(peg)])
+    samples = sensing_samples(setting.env(peg, TIMEOUT), trials, seed=[seed, 19, PEGS.index(peg)])
     ok = samples.groupby("trial")["success"].first()
     # a trial that starts inside the hole has no perception, and counts as a success
     k, n = int(ok.sum()) + trials - int(ok.size), trials
@@ -129,14 +129,8 @@ def _measure(job) -> list[dict]:
             "value": float(next(iter(values.values()))) if len(values) == 1 else np.nan,
             "peg": peg, "trials": n, "random_20s": k / n, "random_20s_lo": lo,
             "random_20s_hi": hi}
-    rows = []
-    for label, cols in _TORQUES.items():
-        t = state_information(samples, columns=cols, random_state=seed)
-        for r in t[t["source"] == "raw torques"].itertuples():
-            if peg == "cylinder" and r.target == "yaw_sign":
-                continue
-            rows.append({**base, "target": r.target, "torques": label, "n": int(r.n),
-                         "chance": float(r.chance), "accuracy": float(r.accuracy)})
+    torque_sets = {label: TORQUE_SETS[label] for label in _TORQUES}
+    rows = [{**base, **r} for r in information_rows(samples, peg, torque_sets, seed)]
     if peg != "cylinder":
         rows += [{**base, **r} for r in _joint_rows(samples, seed)]
     return rows
@@ -156,13 +150,14 @@ def mechanism_map(names=None, pegs=("square", "triangle"), trials: int = 100, se
     same seed in every setting."""
     from replica._validation import check_seed
     from replica.experiments import map_tasks
+    from replica.experiments.ch5_calibration import PEGS
     check_seed(seed)
     if not (isinstance(trials, int) and not isinstance(trials, bool) and trials >= 2):
         raise ValueError(f"trials must be an integer of at least 2, got {trials!r}")
     pegs = list(pegs)
-    bad = [p for p in pegs if p not in _PEGS]
+    bad = [p for p in pegs if p not in PEGS]
     if bad or not pegs:
-        raise ValueError(f"unknown pegs {bad}; expected some of {list(_PEGS)}")
+        raise ValueError(f"unknown pegs {bad}; expected some of {list(PEGS)}")
     names = list(mechanism_settings(names))
     jobs = [(n, p, trials, seed) for n in names for p in pegs]
     out = map_tasks(_measure, jobs, workers=workers, desc="mechanism map", progress=progress)

@@ -313,7 +313,7 @@ def mechanism_scatter(summary, thesis_pct=None, title=None) -> plt.Figure:
     sign above chance, labelled by setting; ``thesis_pct`` ({peg: %}) draws the thesis's
     random rate."""
     ycol = "yaw_sign over chance, Mx, My, Mz (points)"
-    pegs = [p for p in summary["peg"].unique() if ycol in summary.columns]
+    pegs = list(summary["peg"].unique())
     fig, axes = plt.subplots(1, len(pegs), figsize=(5.6 * len(pegs), 4.0), sharey=True)
     axes = np.atleast_1d(axes)
     for ax, peg in zip(axes, pegs):

@@ -78,6 +78,7 @@ from replica.experiments.ch5_diagnostics.sensing import (
     conditional_entropy_bits,
     entropy_bits,
     grouped_accuracy,
+    information_rows,
     information_summary,
     reading_spread,
     sensing_memory,
@@ -100,4 +101,5 @@ __all__ = ["SAMPLE_COLUMNS", "CONTACT_FZ", "sensing_samples", "entropy_bits",
            "Scale", "SCALES", "VARIANTS", "scale", "variant_samples", "variant_perception",
            "information_table", "oracle_log", "oracle_rates", "markov_run", "ablation_run",
            "ablation_table", "torque_maps", "tasks", "success_by_start",
-           "learnt_vs_random", "SPREAD_STREAMS", "learnt_vs_random_of", "grouped_accuracy"]
+           "learnt_vs_random", "SPREAD_STREAMS", "learnt_vs_random_of", "grouped_accuracy",
+           "information_rows"]

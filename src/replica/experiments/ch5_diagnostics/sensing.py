@@ -24,7 +24,7 @@ __all__ = ["SAMPLE_COLUMNS", "CONTACT_FZ", "sensing_samples", "entropy_bits",
            "conditional_entropy_bits", "state_information", "unit_directions",
            "angle_segment_occupancy", "torque_map", "sensing_memory", "reading_spread",
            "support_centroid", "uniform_pressure_torques", "spread_summary",
-           "information_summary", "grouped_accuracy"]
+           "information_summary", "grouped_accuracy", "information_rows"]
 
 SAMPLE_COLUMNS = ("trial", "step", "Mx", "My", "Mz", "Fz", "loc_x", "loc_y", "loc_yaw",
                   "dx", "dy", "yaw_error", "n_contacts", "success")
@@ -186,6 +186,22 @@ def state_information(samples: pd.DataFrame, perception=None, *, min_yaw_deg: fl
         rows.append({**base, "source": "raw torques", "H_given": np.nan, "I": np.nan,
                      "accuracy": acc})
     return pd.DataFrame(rows)
+
+
+def information_rows(samples: pd.DataFrame, peg: str, torque_sets: dict,
+                     seed: int = 0) -> list[dict]:
+    """The raw-torque rows of :func:`state_information` on ``samples`` of ``peg``, one per
+    target and set of torques (``torque_sets``: label -> columns): ``target``, ``torques``,
+    ``n``, ``chance``, ``accuracy``; the cylinder has no yaw sign."""
+    rows = []
+    for label, cols in torque_sets.items():
+        t = state_information(samples, columns=cols, random_state=seed)
+        for r in t[t["source"] == "raw torques"].itertuples():
+            if peg == "cylinder" and r.target == "yaw_sign":
+                continue
+            rows.append({"target": r.target, "torques": label, "n": int(r.n),
+                         "chance": float(r.chance), "accuracy": float(r.accuracy)})
+    return rows
 
 
 def information_summary(table: pd.DataFrame) -> pd.DataFrame:
