@@ -385,7 +385,6 @@ def information(settings: dict, pegs=("square", "triangle"), trials: int = 100,
     return pd.DataFrame(rows)
 
 
-
 #: the identified cell's record, beside the journal: the chosen point, its values, and the
 #: cell measured again as the model's defaults hold it
 IDENTIFIED = Path("data") / "calibration" / "identified.json"
