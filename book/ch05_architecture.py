@@ -29,6 +29,7 @@ from replica.experiments import ch5, ch5_cell, chapters
 from replica.experiments import ch5_calibration as cal
 from replica.experiments import ch5_diagnostics as diag
 from replica.experiments import ch5_mechanism as mech
+from replica.learning import qlearning
 from replica.tasks.zebra import KGF, ControlParams, Scene, render
 
 run = replica.book.figures.begin("ch05_architecture", mode=mode, seed=seed,
@@ -876,15 +877,24 @@ def _why_below_random(peg):
 cyl = ("the simulated cylinder learns more slowly than the real one and ends below it (see the "
        "learning table above); the cell's capture (broken edge, damping control) is an "
        "estimate")
-random_like = ("the random-like phase: here the simulated cell's capture (broken edge and "
-               "damping control, both estimates) sets the rate")
+f520 = ch5.figure_5_20(mode, seed)
+_cyl_random = f520[f520.controller == "random"]
+_cyl_random_20 = 100 * np.interp(20.0, _cyl_random.time, _cyl_random.probability)
+_n_first = min(500, len(logs["learn_cylinder"]))
+_temps = qlearning.temperatures(75.0, 0.5, 0.992, _n_first)
+random_capture = ("a random controller: its rate is the simulated cell's random capture, a "
+                  "target of the cell's identification (see the model's README)")
+first_trials = (f"the first {_n_first} learning trials, while Eq. 3.18's temperature falls "
+                f"from {_temps[0]:.0f} to {_temps[-1]:.1f}: they insert "
+                f"{values['c5.3-cyl-success-first500']:.0f}% and the random controller "
+                f"{_cyl_random_20:.0f}% within 20 s, a rate the cell's random capture sets and "
+                "a target of the cell's identification")
 WHY5 = {k: (cyl if k.startswith("c5.3-cyl")
             else _why_poly("triangle" if "-tri-" in k or "transfer" in k else "square"))
         for k in values
         if k.startswith("c5.3") and not k.endswith(("states", "qtable"))}
-WHY5.update({k: random_like for k in ("c5.3-cyl-success-first500", "c5.3-sq-random-20s",
-                                      "c5.3-sq-random-210s")})
-f520 = ch5.figure_5_20(mode, seed)
+WHY5.update({k: random_capture for k in ("c5.3-sq-random-20s", "c5.3-sq-random-210s")})
+WHY5["c5.3-cyl-success-first500"] = first_trials
 r_end = 100 * f520[f520.controller == "random"].probability.iloc[-1]
 WHY5["c5.3-order-cyl-learned-faster"] = (
     f"the learnt curve lies above the random one, but the random one reaches {r_end:.0f}% by "
