@@ -808,10 +808,13 @@ display(Markdown(" ".join(_text)))
 # ### The claims
 #
 # The broken edge and the damping control (see "How far off the hole the peg is still
-# caught") make the simulated peg enter from up to about the clearance plus the edge break,
-# and random trials succeed about as often as the thesis's early trials did. What the learner
-# makes of it is in the table below: the success of each learning run at its start and its
-# end, beside the random controller's (learning off) within the same time.
+# caught") make the simulated peg enter from up to about the clearance plus the edge break;
+# with the grasp's compliance they were identified from the random rates, so the random
+# controller's rates are the cell's, not the learner's. What the learner makes of it is in
+# the table below: the success of each learning run at its start and its end, beside the
+# random controller's (learning off) within the same time. The first 500 learning trials are
+# not a random phase: Eq. 3.18's temperature falls from 75 to 1.9 over them, so a run whose
+# early values lead it astray can end them below the random controller.
 
 # %%
 rows = []
