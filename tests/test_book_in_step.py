@@ -42,8 +42,7 @@ def test_the_comparison_sees_a_changed_cell(tmp_path):
 
 #: committed notebooks whose run is older than HEAD's book, each with the run that replaces it
 #: (a strict xfail: the marker must go when that run lands)
-BEHIND = {"ch06_beyond": "the committed chapter 6 run is from ea65344; the full run at one "
-                         "commit that landed chapters 3-5 replaces it when its chapter 6 ends"}
+BEHIND: dict[str, str] = {}
 
 
 def _kept(p):
