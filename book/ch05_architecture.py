@@ -29,7 +29,6 @@ from replica.experiments import ch5, ch5_cell, chapters
 from replica.experiments import ch5_calibration as cal
 from replica.experiments import ch5_diagnostics as diag
 from replica.experiments import ch5_mechanism as mech
-from replica.learning import qlearning
 from replica.tasks.zebra import KGF, ControlParams, Scene, render
 
 run = replica.book.figures.begin("ch05_architecture", mode=mode, seed=seed,
@@ -880,11 +879,9 @@ def _why_below_random(peg):
 cyl = ("the simulated cylinder learns more slowly than the real one and ends below it (see the "
        "learning table above); the cell's capture (broken edge, damping control) is an "
        "estimate")
-f520 = ch5.figure_5_20(mode, seed)
-_cyl_random = f520[f520.controller == "random"]
-_cyl_random_20 = 100 * np.interp(20.0, _cyl_random.time, _cyl_random.probability)
+_cyl_random_20 = ch5.success_rate(logs["eval_cyl_random_long"], within=20.0)
 _n_first = min(500, len(logs["learn_cylinder"]))
-_temps = qlearning.temperatures(75.0, 0.5, 0.992, _n_first)
+_temps = runs["cylinder"].learner.temperatures(_n_first)
 random_capture = ("a random controller: its rate is the simulated cell's random capture, a "
                   "target of the cell's identification (see the model's README)")
 first_trials = (f"the first {_n_first} learning trials, while Eq. 3.18's temperature falls "
@@ -898,6 +895,7 @@ WHY5 = {k: (cyl if k.startswith("c5.3-cyl")
         if k.startswith("c5.3") and not k.endswith(("states", "qtable"))}
 WHY5.update({k: random_capture for k in ("c5.3-sq-random-20s", "c5.3-sq-random-210s")})
 WHY5["c5.3-cyl-success-first500"] = first_trials
+f520 = ch5.figure_5_20(mode, seed)
 r_end = 100 * f520[f520.controller == "random"].probability.iloc[-1]
 WHY5["c5.3-order-cyl-learned-faster"] = (
     f"the learnt curve lies above the random one, but the random one reaches {r_end:.0f}% by "

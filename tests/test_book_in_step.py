@@ -40,19 +40,7 @@ def test_the_comparison_sees_a_changed_cell(tmp_path):
     assert code_cells(kept["cells"]) != code_cells(nb.cells)
 
 
-#: committed notebooks whose run is older than HEAD's book, each with the run that replaces it
-#: (a strict xfail: the marker must go when that run lands)
-BEHIND: dict[str, str] = {}
-
-
-def _kept(p):
-    if p.stem in BEHIND:
-        return pytest.param(p, id=p.stem, marks=pytest.mark.xfail(strict=True,
-                                                                  reason=BEHIND[p.stem]))
-    return pytest.param(p, id=p.stem)
-
-
-@pytest.mark.parametrize("kept", [_kept(p) for p in KEPT])
+@pytest.mark.parametrize("kept", KEPT, ids=[p.stem for p in KEPT])
 def test_a_committed_notebook_runs_the_code_of_head(kept):
     jupytext = pytest.importorskip("jupytext")
     source = ROOT / "book" / f"{kept.stem}.py"
