@@ -327,6 +327,27 @@ def test_a_kill_between_any_two_checkpoint_writes_resumes_to_the_same_result(tmp
         assert np.array_equal(q.Q_, ref_q.Q_) and q.trials_ == ref_q.trials_ == 9
 
 
+def test_a_run_copied_mid_way_resumes_in_the_copy_to_the_same_result(tmp_path, monkeypatch):
+    from replica.experiments import cache
+
+    ref, ref_q = _toy_run(None)
+    here, there = tmp_path / "here" / "run", tmp_path / "there"
+    with monkeypatch.context() as m:
+        _crash_at(m, 18)  # during the 3rd save: ckpt-4 is the latest whole one
+        with pytest.raises(_Crash):
+            _toy_run(here)
+    report = cache.copy(here.parent, there)
+    assert report["copied"] == [str(there / "run" / "ckpt-4")] and not report["damaged"]
+    assert sorted(p.name for p in (there / "run").iterdir()) == ["LATEST", "ckpt-4"]
+    log, q = _toy_run(there / "run")
+    pd.testing.assert_frame_equal(log, ref)
+    assert np.array_equal(q.Q_, ref_q.Q_) and q.trials_ == ref_q.trials_ == 9
+    # the older checkpoint is not copied over the finished run
+    report = cache.copy(here.parent, there)
+    assert report["kept"] == [str(there / "run" / "ckpt-9")] and not report["copied"]
+    pd.testing.assert_frame_equal(_toy_run(there / "run")[0], ref)
+
+
 def test_a_resume_with_other_settings_is_refused(tmp_path):
     _toy_run(tmp_path)
     q = QLearner(4, 3, t_max=50.0)

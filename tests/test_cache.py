@@ -204,3 +204,47 @@ def test_other_kernels_are_resumed_only_when_allowed_and_then_recorded(tmp_path,
     with warnings.catch_warnings():
         warnings.simplefilter("error")                   # recorded: no second warning
         assert cache.stamp_kernels(tmp_path)["also"] == [numeric_platform()]
+
+
+def test_a_copy_takes_whole_hashed_files_and_leaves_the_rest(tmp_path, capsys):
+    src, dst = tmp_path / "src", tmp_path / "dst"
+    for name in ("a", "damaged", "big"):
+        cache.write(src / "ch5" / f"{name}.npy",
+                    lambda t, n=name: np.save(t, np.zeros(1000 if n == "big" else 2)))
+    (src / "ch5" / "damaged.npy").write_bytes(b"x")
+    np.save(src / "ch5" / "unhashed.npy", np.ones(2))
+    (src / "ch5" / "KERNELS.json").write_text('{"key": "k"}\n')
+    (src / "ch5" / "b.tmp-1-ab.npy").write_bytes(b"partial")
+    (src / "ch5" / "orphan.npy.sha256").write_text("0" * 64 + "\n")
+    report = cache.copy(src, dst, max_bytes=1000)
+    got = sorted(p.name for p in (dst / "ch5").iterdir())
+    assert got == ["KERNELS.json", "a.npy", "a.npy.sha256"]
+    assert cache.check(dst / "ch5" / "a.npy")
+    assert report["large"] == [str(src / "ch5" / "big.npy")]
+    assert report["damaged"] == [str(src / "ch5" / "damaged.npy")]
+    assert report["unsealed"] == [str(src / "ch5" / "unhashed.npy")]
+    # a second copy finds the same files; a different one there is a conflict, left alone,
+    # and a damaged one there is replaced
+    (dst / "ch5" / "KERNELS.json").write_text('{"key": "other"}\n')
+    report = cache.copy(src, dst, max_bytes=1000)
+    assert report["same"] == [str(dst / "ch5" / "a.npy")] and not report["copied"]
+    assert report["conflict"] == [str(dst / "ch5" / "KERNELS.json")]
+    assert (dst / "ch5" / "KERNELS.json").read_text() == '{"key": "other"}\n'
+    (dst / "ch5" / "a.npy").write_bytes(b"y")
+    with pytest.warns(DamagedCacheWarning):
+        assert not cache.check(dst / "ch5" / "a.npy")
+    assert cache.copy(src, dst, max_bytes=1000)["copied"] == [str(dst / "ch5" / "a.npy")]
+    assert cache.check(dst / "ch5" / "a.npy")
+    # the command line reports the same and fails on what it could not copy
+    assert cache.main(["copy", str(src), str(tmp_path / "cli"), "--max-bytes", "1000"]) == 1
+    out = capsys.readouterr().out
+    assert "damaged: " in out and "unsealed: " in out and "2 copied" in out and "1 large" in out
+
+
+def test_a_copy_into_its_own_folder_or_of_no_folder_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="lies inside the folder it copies"):
+        cache.copy(tmp_path, tmp_path / "sub")
+    with pytest.raises(FileNotFoundError, match="no cache folder"):
+        cache.copy(tmp_path / "absent", tmp_path / "x")
+    with pytest.raises(ValueError, match="max_bytes must be a non-negative int"):
+        cache.copy(tmp_path, tmp_path.parent / "x", max_bytes=-1)

@@ -12,13 +12,21 @@ Caches made before files carried hashes are adopted with ``seal``, once, by some
 trusts them (every writer of this package moved whole files into place)::
 
     python -m replica.experiments.cache seal build/cache/ch5/full/<source hash>
+
+A run's cache moves to another machine, or into a folder that outlives this one, with
+``copy``: only whole files go (each checked against its hash, each checkpoint against its
+manifest), and what is already there is never replaced by something older or other::
+
+    python -m replica.experiments.cache copy build/cache runs/cache --max-bytes 1000000
 """
 
 from __future__ import annotations
 
 import argparse
+import filecmp
 import json
 import os
+import shutil
 import sys
 import uuid
 import warnings
@@ -33,7 +41,7 @@ from replica._project import (
 )
 
 __all__ = ["DamagedCacheWarning", "UnsealedCacheError", "digest_path", "write", "check",
-           "seal", "SEALED_SUFFIXES", "KERNELS_FILE", "stamp_kernels", "main"]
+           "seal", "SEALED_SUFFIXES", "KERNELS_FILE", "stamp_kernels", "copy", "main"]
 
 #: the kinds of single cached files that carry a hash (the checkpoints have a manifest; .pkl:
 #: the values of memoized notebook computations; .csv: the diagnostics' and chapter 6's
@@ -197,6 +205,141 @@ def _write_stamp(path: Path, stamp: dict) -> None:
     _put(path, json.dumps(stamp, indent=1) + "\n")
 
 
+def _copy_checkpoint(src: Path, dst: Path, report: dict, tries: int = 3) -> None:
+    """The latest complete checkpoint of the run folder ``src`` into ``dst``, unless ``dst``
+    has one at least as far on; the pointer goes last, then the older checkpoint there goes.
+    A run still writing to ``src`` may replace its checkpoint during the copy: the copy is
+    then made again from the new one."""
+    from replica.agent.runner import latest_checkpoint
+
+    for _ in range(tries):
+        try:
+            cur = latest_checkpoint(src)
+        except ValueError as exc:
+            report["damaged"].append(f"{src} ({exc})")
+            return
+        try:
+            _copy_one_checkpoint(cur, dst, report)
+            return
+        except FileNotFoundError:  # the run replaced it meanwhile
+            continue
+    report["damaged"].append(f"{src} (replaced during each of {tries} copies)")
+
+
+def _copy_one_checkpoint(cur: Path, dst: Path, report: dict) -> None:
+    from replica.agent.runner import latest_checkpoint
+
+    n_src = json.loads((cur / "meta.json").read_text())["n_done"]
+    try:
+        there = latest_checkpoint(dst) if dst.is_dir() else None
+    except ValueError:
+        there = None  # a damaged checkpoint there is replaced
+    if there is not None and there != dst:
+        n_dst = json.loads((there / "meta.json").read_text())["n_done"]
+        if n_dst >= n_src:
+            report["kept"].append(str(there))
+            return
+    new = dst / cur.name
+    shutil.rmtree(new, ignore_errors=True)
+    new.mkdir(parents=True)
+    for f in sorted(cur.iterdir()):
+        shutil.copyfile(f, new / f.name)
+    pointer = dst / "LATEST"
+    old_pointer = pointer.read_text() if pointer.is_file() else None
+    _put(pointer, cur.name + "\n")
+    try:
+        latest_checkpoint(dst)  # the copy against its manifest
+    except ValueError:
+        if old_pointer is None:
+            pointer.unlink()
+        else:
+            _put(pointer, old_pointer)
+        shutil.rmtree(new, ignore_errors=True)
+        raise FileNotFoundError(cur) from None
+    for old in dst.glob("ckpt-*"):
+        if old.name != cur.name:
+            shutil.rmtree(old, ignore_errors=True)
+    report["copied"].append(str(new))
+
+
+def copy(src: str | os.PathLike, dst: str | os.PathLike, *,
+         max_bytes: int | None = None) -> dict:
+    """Copy the cache folder ``src`` (a cache root or any folder under it) into ``dst``,
+    keeping its layout, so that a run resumes there: on another machine, or from a folder
+    kept in version control while the run is under way. Only whole results go: a hashed file
+    is checked (:func:`check`) and copied with its hash; of a learning run's checkpoint folder
+    (one with a ``LATEST`` pointer) only the checkpoint it names, checked against its
+    manifest; temporary files never. What ``dst`` has already is left alone when it is the
+    same, or a checkpoint at least as far on; a hashed file or a stamp there that differs is a
+    conflict, left as it is and reported. ``max_bytes``: files larger than this stay behind
+    (results a run recomputes in minutes, such as the SOMs' training data).
+
+    Returns ``{"copied", "same", "kept", "large", "damaged", "unsealed", "conflict"}``, each a
+    list of paths."""
+    src, dst = Path(src), Path(dst)
+    if not src.is_dir():
+        raise FileNotFoundError(f"no cache folder at {src}")
+    if max_bytes is not None and (not isinstance(max_bytes, int) or max_bytes < 0):
+        raise ValueError(f"max_bytes must be a non-negative int or None, got {max_bytes!r}")
+    if dst.resolve().is_relative_to(src.resolve()):
+        raise ValueError(f"the copy {dst} lies inside the folder it copies, {src}")
+    report = {k: [] for k in ("copied", "same", "kept", "large", "damaged", "unsealed",
+                              "conflict")}
+
+    def walk(s: Path, d: Path) -> None:
+        if (s / "LATEST").is_file():
+            _copy_checkpoint(s, d, report)
+            return
+        for f in sorted(s.iterdir()):
+            if f.is_dir():
+                walk(f, d / f.name)
+            elif ".tmp" in f.name or f.suffix == ".sha256":
+                continue  # a temporary; a hash goes with its file, if the file is whole
+            elif max_bytes is not None and f.stat().st_size > max_bytes:
+                report["large"].append(str(f))
+            else:
+                _copy_file(f, d / f.name)
+
+    def _copy_file(f: Path, t: Path) -> None:
+        sealed = f.suffix in SEALED_SUFFIXES
+        if sealed:
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", DamagedCacheWarning)
+                    whole = check(f)
+            except UnsealedCacheError:
+                report["unsealed"].append(str(f))
+                return
+            if not whole:
+                report["damaged"].append(str(f))
+                return
+        if t.is_file():
+            if sealed:
+                try:
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore", DamagedCacheWarning)
+                        whole = check(t)
+                except UnsealedCacheError:
+                    whole = False
+                same = whole and digest_path(t).read_text() == digest_path(f).read_text()
+            else:
+                whole, same = True, filecmp.cmp(f, t, shallow=False)
+            if whole:  # a damaged file there is replaced
+                report["same" if same else "conflict"].append(str(t))
+                return
+        if sealed:
+            write(t, lambda tmp: shutil.copyfile(f, tmp))
+        else:
+            t.parent.mkdir(parents=True, exist_ok=True)
+            tmp = _tmp(t)
+            shutil.copyfile(f, tmp)
+            os.replace(tmp, t)
+        report["copied"].append(str(t))
+
+    walk(src, dst)
+    return report
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m replica.experiments.cache",
                                      description=__doc__,
@@ -206,9 +349,25 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("folder", type=Path)
     p = sub.add_parser("check", help="check every hashed file of a cache folder")
     p.add_argument("folder", type=Path)
+    p = sub.add_parser("copy", help="copy a cache folder's whole results into another folder "
+                       "(a run then resumes there)")
+    p.add_argument("folder", type=Path)
+    p.add_argument("to", type=Path)
+    p.add_argument("--max-bytes", type=int, default=None,
+                   help="leave files larger than this behind (the run recomputes them)")
     ns = parser.parse_args(argv)
     if not ns.folder.is_dir():
         parser.error(f"no cache folder at {ns.folder}")
+    if ns.command == "copy":
+        try:
+            report = copy(ns.folder, ns.to, max_bytes=ns.max_bytes)
+        except ValueError as exc:
+            parser.error(str(exc))
+        for kind in ("damaged", "unsealed", "conflict"):
+            for f in report[kind]:
+                print(f"{kind}: {f}")
+        print(", ".join(f"{len(v)} {k}" for k, v in report.items()) + f" (into {ns.to})")
+        return 1 if report["damaged"] or report["unsealed"] or report["conflict"] else 0
     if ns.command == "seal":
         done = seal(ns.folder)
         print(f"sealed {len(done)} file(s) under {ns.folder}")
