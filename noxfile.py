@@ -6,9 +6,15 @@
     nox -s bench                                  # speed figures (never asserted as times)
     nox -s cell-equivalence                       # a changed cell against the reference cell
     nox -s lint                                   # ruff
+    nox -s lock                                   # rewrite constraints.txt from a fresh resolve
+
+Every session installs under ``constraints.txt``: the version of every package the project's
+extras pull in, its dependencies' dependencies included, so that a fresh machine gets the
+environment the committed results were computed in, not the newest releases.
 """
 
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -17,6 +23,15 @@ import nox
 nox.options.sessions = ["tests"]
 nox.options.reuse_existing_virtualenvs = True
 PYTHON = "3.11"
+#: the lock: ``name==version`` of every package the extras install (``nox -s lock`` writes it)
+LOCK = "constraints.txt"
+#: every extra, which the lock covers
+EXTRAS = "test,book,site,bench,rl,dev"
+
+
+def _install(session, *args: str) -> None:
+    """``pip install`` under the lock."""
+    session.install("-c", LOCK, *args)
 
 
 @nox.session(python=PYTHON)
@@ -27,7 +42,7 @@ def tests(session):
     per core (pytest-xdist; the tests of one file share a process, so the chapter notebooks,
     which write one mode's figures and ledger, run one after the other); arguments after
     ``--`` replace that default (``nox -s tests -- -n 0 -x`` runs serially)."""
-    session.install("-e", ".[test,rl,site]")
+    _install(session, "-e", ".[test,rl,site]")
     args = session.posargs or ["-n", "auto", "--dist", "loadfile"]
     session.run("python", "-m", "pytest", *args)
 
@@ -40,7 +55,7 @@ def reproduce(session):
     (ch03 ...; default all). Full runs write figures/, figures/claims.csv, REPRODUCTION.md.
     The beyond-the-thesis chapter's deep learners need the ``rl`` extra.
     """
-    session.install("-e", ".[book,rl]")
+    _install(session, "-e", ".[book,rl]")
     session.run("python", "-m", "replica.book.reproduce", *session.posargs,
                 env={"REPLICA_PROJECT_ROOT": os.getcwd()})
 
@@ -74,17 +89,17 @@ def book(session):
         session.error(f"usage: nox -s book -- [smoke|quick|full] [--check] [--no-run], got "
                       f"{session.posargs}")
     if mode != "full" and not no_run:
-        session.install("-e", ".[book]")
+        _install(session, "-e", ".[book]")
         session.run("python", "-m", "replica.book.reproduce", mode,
                     env={"REPLICA_PROJECT_ROOT": os.getcwd()})
     else:
         # the site needs the ledger and the site tools only, not the simulation stack
-        session.install("--no-deps", "-e", ".")
+        _install(session, "--no-deps", "-e", ".")
         pins = _pins("pandas", "gymnasium", extra="site")
         # the MathJax package is its static files; its Jupyter server plugin is not needed
         mathjax = [p for p in pins if p.startswith("jupyter-server-mathjax")]
-        session.install(*[p for p in pins if p not in mathjax])
-        session.install("--no-deps", *mathjax)
+        _install(session, *[p for p in pins if p not in mathjax])
+        _install(session, "--no-deps", *mathjax)
     if check and not (shutil.which("chromium") and shutil.which("chromedriver")):
         session.error("--check needs the system packages chromium and chromium-driver; "
                       "install them first (Debian/Ubuntu: sudo apt-get install chromium "
@@ -97,7 +112,7 @@ def book(session):
 def bench(session):
     """Speed figures: the SOM kernel against MiniSom, the chapter 3 Q-learning runs, the
     simulated cell against bare MuJoCo steps, and the Dask runs from one worker to two."""
-    session.install("-e", ".[bench]")
+    _install(session, "-e", ".[bench]")
     session.run("python", "benchmarks/bench_som.py", *session.posargs)
     session.run("python", "benchmarks/bench_qlearning.py")
     session.run("python", "benchmarks/bench_zebra.py")
@@ -112,12 +127,29 @@ def cell_equivalence(session):
     the readings at rest at fixed poses and 10,000 cycles of random motion; prints the
     comparison table and fails when a check does. Needs the repository's history; about 15
     minutes on 2 cores (arguments after ``--`` go to benchmarks/cell_equivalence.py)."""
-    session.install("-e", ".")
+    _install(session, "-e", ".")
     session.run("python", "benchmarks/cell_equivalence.py", *session.posargs)
+
+
+@nox.session(python=PYTHON)
+def lock(session):
+    """Resolve every extra afresh, without the lock, and write what it installed to
+    ``constraints.txt`` (local version labels such as torch's ``+cpu`` left out, so that the
+    lock names releases of the package index). Run it after changing a pin in
+    pyproject.toml; ``tests/test_lock.py`` checks that the two agree."""
+    session.install("-e", f".[{EXTRAS}]")
+    out = session.run("python", "-m", "pip", "freeze", "--exclude-editable", silent=True)
+    lines = sorted({re.sub(r"\+[^=\s]+$", "", line.strip()) for line in out.splitlines()
+                    if "==" in line}, key=str.lower)
+    Path(LOCK).write_text(
+        "# The lock: every package the extras install, at one version each. Written by\n"
+        "# `nox -s lock`; every nox session installs under it.\n"
+        + "\n".join(lines) + "\n")
+    session.log(f"{LOCK}: {len(lines)} packages")
 
 
 @nox.session(python=PYTHON)
 def lint(session):
     """ruff over the package, tests, benchmarks and notebooks' sources."""
-    session.install("ruff==0.17.7")
+    _install(session, "ruff==0.17.7")
     session.run("ruff", "check", "src", "tests", "benchmarks", "noxfile.py")

@@ -304,6 +304,27 @@ def test_the_run_statement_says_when_notebooks_ran_on_other_numpy_kernels(projec
     assert "Every notebook ran on the same" not in text
 
 
+def test_the_run_statement_says_whether_the_packages_were_the_locks(project):
+    from replica.book import reproduce
+
+    run = figures.begin("ch03_learning", mode="full", seed=0)
+    figures.save(pd.DataFrame({"a": [1]}), "tab3.1")
+    log = reproduce.log_run(run.out, "ch03_learning", "full", 0, 60.0)
+    record = json.loads(log.read_text())
+    assert record["ch03_learning"]["machine"]["packages"] == "no lock"  # none in this project
+    record["ch03_learning"]["machine"]["packages"] = "the lock"
+    log.write_text(json.dumps(record))
+    text = "\n".join(claims.run_statement(run.out))
+    assert "Every notebook ran on the packages of the lock (`constraints.txt`)." in text
+    other = json.loads(json.dumps(record["ch03_learning"]))
+    other["machine"]["packages"] = {"numpy": "2.5.0"}
+    record["ch04_contact"] = other
+    log.write_text(json.dumps(record))
+    text = "\n".join(claims.run_statement(run.out))
+    assert "ran on packages off the lock (`constraints.txt`): numpy 2.5.0." in text
+    assert "Every notebook ran on the packages" not in text
+
+
 def test_results_paragraph_counts_the_experiment_tier():
     ledger = pd.DataFrame({
         "id": ["c3.1-a", "c3.1-b", "c3.5-c", "c4.1-x"],

@@ -417,6 +417,13 @@ def run_statement(root: Path) -> list[str]:
         out.append(f"The notebooks ran on {len(kernels)} sets of NumPy kernels (see the table; "
                    "unrecorded for runs logged before the kernels were): the same seed may "
                    "give other numbers on other kernels (see the README's Reliability).")
+    packages = [m.get("packages") for m in (r.get("machine", {}) for r in log.values())]
+    if packages and all(p == "the lock" for p in packages):
+        out.append("Every notebook ran on the packages of the lock (`constraints.txt`).")
+    elif any(isinstance(p, dict) for p in packages):
+        off = sorted({f"{k} {v}" for p in packages if isinstance(p, dict) for k, v in p.items()})
+        out.append(f"Some notebooks ran on packages off the lock (`constraints.txt`): "
+                   f"{', '.join(off)}.")
     if manifest:
         versions = {}
         for rec in manifest.values():

@@ -43,7 +43,7 @@ from replica.book.figures import figures_root, read_manifest, write_manifest
 from replica.experiments import scheduler_address
 
 __all__ = ["chapters", "run_notebook", "run_graph", "keep_notebook", "staging_dir", "promote",
-           "log_run", "machine", "main"]
+           "log_run", "machine", "lock_difference", "main"]
 
 
 def chapters(root: Path | None = None) -> dict[str, Path]:
@@ -191,11 +191,37 @@ def promote(staged: Path, froot: Path, notebook: str) -> None:
     write_manifest(froot / "MANIFEST.json", kept)
 
 
+def lock_difference(lock: Path | None = None) -> dict | None:
+    """The installed packages whose version differs from the lock (``constraints.txt`` at the
+    project root, under which every nox session installs): ``{name: {"lock", "installed"}}``,
+    empty when the environment is the lock's (local labels such as ``+cpu`` aside); None when
+    there is no lock file. Packages of the lock that are not installed do not count."""
+    from importlib import metadata
+
+    lock = Path(lock) if lock is not None else project_root() / "constraints.txt"
+    if not lock.is_file():
+        return None
+    out = {}
+    for line in lock.read_text().splitlines():
+        line = line.strip()
+        if not line or line.startswith("#") or "==" not in line:
+            continue
+        name, version = line.split("==", 1)
+        try:
+            installed = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+        if installed.split("+")[0] != version:
+            out[name] = {"lock": version, "installed": installed}
+    return out
+
+
 def machine() -> dict:
     """The machine a run ran on: CPU model, cores, memory (GiB), platform, and which of
     NumPy's kernels the run used (``numpy_simd``, ``numpy_kernels``:
     :func:`replica._project.numeric_platform`; the same seed gives the same numbers on the
-    same kernels)."""
+    same kernels), and whether its packages were the lock's (``packages``: "the lock", or the
+    installed versions of those that differ, :func:`lock_difference`)."""
     cpu = platform.processor() or platform.machine()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -209,9 +235,12 @@ def machine() -> dict:
     except (ValueError, OSError, AttributeError):
         memory = float("nan")
     kernels = numeric_platform()
+    off_lock = lock_difference()
     return {"cpu": cpu, "cores": os.cpu_count(), "memory_gib": round(memory, 1),
             "platform": platform.platform(), "numpy_simd": kernels["simd"],
-            "numpy_kernels": kernels["key"]}
+            "numpy_kernels": kernels["key"],
+            "packages": ("no lock" if off_lock is None else "the lock" if not off_lock
+                         else {k: v["installed"] for k, v in off_lock.items()})}
 
 
 def log_run(froot: Path, notebook: str, mode: str, seed: int, wall_s: float,
