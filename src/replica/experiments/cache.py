@@ -205,6 +205,16 @@ def _write_stamp(path: Path, stamp: dict) -> None:
     _put(path, json.dumps(stamp, indent=1) + "\n")
 
 
+def _quiet_check(path: Path) -> bool | None:
+    """:func:`check` without its warning: None for a file with no hash."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DamagedCacheWarning)
+            return check(path)
+    except UnsealedCacheError:
+        return None
+
+
 def _copy_checkpoint(src: Path, dst: Path, report: dict, tries: int = 3) -> None:
     """The latest complete checkpoint of the run folder ``src`` into ``dst``, unless ``dst``
     has one at least as far on; the pointer goes last, then the older checkpoint there goes.
@@ -303,24 +313,13 @@ def copy(src: str | os.PathLike, dst: str | os.PathLike, *,
     def _copy_file(f: Path, t: Path) -> None:
         sealed = f.suffix in SEALED_SUFFIXES
         if sealed:
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", DamagedCacheWarning)
-                    whole = check(f)
-            except UnsealedCacheError:
-                report["unsealed"].append(str(f))
-                return
+            whole = _quiet_check(f)
             if not whole:
-                report["damaged"].append(str(f))
+                report["unsealed" if whole is None else "damaged"].append(str(f))
                 return
         if t.is_file():
             if sealed:
-                try:
-                    with warnings.catch_warnings():
-                        warnings.simplefilter("ignore", DamagedCacheWarning)
-                        whole = check(t)
-                except UnsealedCacheError:
-                    whole = False
+                whole = bool(_quiet_check(t))
                 same = whole and digest_path(t).read_text() == digest_path(f).read_text()
             else:
                 whole, same = True, filecmp.cmp(f, t, shallow=False)
@@ -375,11 +374,8 @@ def main(argv: list[str] | None = None) -> int:
     bad = unsealed = 0
     files = _cached_files(ns.folder)
     for f in files:
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", DamagedCacheWarning)
-                ok = check(f)
-        except UnsealedCacheError:
+        ok = _quiet_check(f)
+        if ok is None:
             unsealed += 1
             print(f"no hash: {f}")
             continue
