@@ -304,6 +304,22 @@ def test_the_run_statement_says_when_notebooks_ran_on_other_numpy_kernels(projec
     assert "Every notebook ran on the same" not in text
 
 
+def test_the_run_statement_gives_the_computing_behind_the_graphs_cache(project):
+    from replica.book import reproduce
+
+    run = figures.begin("ch05_architecture", mode="full", seed=0)
+    figures.save(pd.DataFrame({"a": [1]}), "tab5.1")
+    record = {"tasks": 161, "computed_h": 16.25, "runs": 3, "first": "2026-12-25T15:12:12Z",
+              "last": "2026-12-26T09:00:00Z"}
+    reproduce.log_run(run.out, "ch05_architecture", "full", 0, 120.0, graph=record)
+    log = reproduce.log_run(run.out, "ch06_beyond", "full", 0, 60.0, graph=record)
+    assert json.loads(log.read_text())["ch06_beyond"]["graph"] == record
+    text = "\n".join(claims.run_statement(run.out))
+    assert ("The task graph that ch05_architecture and ch06_beyond read from the cache: 161 "
+            "tasks, 16.2 core-hours on its workers, in 3 runs that resumed it, the first "
+            "started 2026-12-25T15:12:12Z, the last 2026-12-26T09:00:00Z") in text
+
+
 def test_the_run_statement_says_whether_the_packages_were_the_locks(project):
     from replica.book import reproduce
 

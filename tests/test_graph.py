@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import textwrap
+import time
 
 import pandas as pd
 import pytest
@@ -34,6 +35,40 @@ def test_a_graph_runs_each_task_after_its_dependencies(tmp_path):
     assert list(table.columns) == ["task", "group", "wall_s", "finished_s"]
     assert table.wall_s.ge(0).all() and table.finished_s.is_monotonic_increasing
     assert pd.read_csv(tmp_path / "log.csv").task.tolist() == ["a", "b", "c"]
+
+
+def test_the_log_keeps_each_task_as_it_finishes_and_the_runs_that_resume_add_to_it(tmp_path):
+    out, log = tmp_path / "order.txt", tmp_path / "log.csv"
+    tasks = {("a",): Task(_write, (str(out), "a")),
+             ("b",): Task(_write, (str(out), "b"), deps=(("a",),)),
+             ("c",): Task(_fail, ("c fails",), deps=(("b",),))}
+    with pytest.raises(RuntimeError, match="task c failed"):
+        graph.run(tasks, workers=1, progress=False, log=log)
+    first = graph.read_log(log)
+    assert first.task.tolist() == ["a", "b"] and first.run.nunique() == 1  # kept when c failed
+    assert list(first.columns) == list(graph.LOG_COLUMNS)
+    time.sleep(1.1)  # the runs are told apart by their start, to the second
+    tasks[("c",)] = Task(_write, (str(out), "c"), deps=(("b",),))
+    graph.run(tasks, workers=1, progress=False, log=log)
+    both = graph.read_log(log)
+    assert both.task.tolist() == ["a", "b", "a", "b", "c"] and both.run.nunique() == 2
+    # a line cut short by a kill is left out, and the next run's lines stand on their own
+    log.write_text(log.read_text() + "2026-12-25T00:00:00Z,x,")
+    graph.run({("d",): Task(_write, (str(out), "d"))}, workers=1, progress=False, log=log)
+    assert graph.read_log(log).task.tolist() == ["a", "b", "a", "b", "c", "d"]
+
+
+def test_a_log_of_the_earlier_layout_is_read_and_added_to(tmp_path):
+    log = tmp_path / "log.csv"
+    log.write_text("task,group,wall_s,finished_s\nold,g,1.5,2.0\n")
+    assert graph.read_log(log).to_dict("records") == [
+        {"run": "", "task": "old", "group": "g", "wall_s": 1.5, "finished_s": 2.0}]
+    graph.run({("new",): Task(print, ("x",))}, workers=1, progress=False, log=log)
+    table = graph.read_log(log)
+    assert table.task.tolist() == ["old", "new"] and table.run.iloc[1].endswith("Z")
+    assert table.run.iloc[0] == ""
+    with pytest.raises(FileNotFoundError, match="no run log"):
+        graph.read_log(tmp_path / "absent.csv")
 
 
 def test_the_plan_ranks_by_the_longest_chain_of_work_and_only_pulls_in_dependencies():
@@ -128,6 +163,11 @@ def test_a_toy_chapter_plugs_in_through_its_own_module(tmp_path, monkeypatch):
     table = chapters.run(["ch99"], "smoke", 3, workers=1, progress=False)
     assert table.task.tolist() == ["toy/number"] and result.read_text() == "smoke 3"
     assert list((tmp_path / "cache").rglob("run_ch99_s3.csv"))
+    assert chapters.log_path("ch99", "smoke", 3).name == "run_ch99_s3.csv"
+    record = chapters.run_record(["ch99"], "smoke", 3)
+    assert record["tasks"] == 1 and record["runs"] == 1 and record["computed_h"] >= 0
+    assert record["first"] == record["last"] and record["first"].endswith("Z")
+    assert chapters.run_record(["ch99"], "smoke", 4) is None  # no log of that seed
     from replica._project import numeric_platform
     from replica.experiments import cache, ch5
     stamp = ch5.cache_dir("smoke") / cache.KERNELS_FILE          # the run stamped its cache

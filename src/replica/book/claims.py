@@ -417,6 +417,18 @@ def run_statement(root: Path) -> list[str]:
         out.append(f"The notebooks ran on {len(kernels)} sets of NumPy kernels (see the table; "
                    "unrecorded for runs logged before the kernels were): the same seed may "
                    "give other numbers on other kernels (see the README's Reliability).")
+    graphs: dict = {}
+    for nb, r in log.items():
+        if r.get("graph"):
+            graphs.setdefault(json.dumps(r["graph"], sort_keys=True), []).append(nb)
+    for text, nbs in graphs.items():
+        g = json.loads(text)
+        when = (f", the first started {g['first']}, the last {g['last']}" if g.get("first")
+                else "")
+        out.append(f"The task graph that {' and '.join(nbs)} read from the cache: "
+                   f"{g['tasks']} tasks, {g['computed_h']:.1f} core-hours on its workers, in "
+                   f"{g['runs']} run{'s' if g['runs'] != 1 else ''} that resumed it{when} "
+                   "(the wall times above are the notebooks' own, on the cache it left).")
     packages = [m.get("packages") for m in (r.get("machine", {}) for r in log.values())]
     if packages and all(p == "the lock" for p in packages):
         out.append("Every notebook ran on the packages of the lock (`constraints.txt`).")

@@ -244,11 +244,13 @@ def machine() -> dict:
 
 
 def log_run(froot: Path, notebook: str, mode: str, seed: int, wall_s: float,
-            scheduler: str | None = None) -> Path:
+            scheduler: str | None = None, graph: dict | None = None) -> Path:
     """Add one notebook's run to ``RUN.json`` beside the figures: its wall time, when it
     finished, the commit and the machine (and the Dask scheduler its task graph went to, when
-    one was given: the machine is then the one that ran the notebook). A log, not a result (it
-    differs run to run); the report's run statement is built from it."""
+    one was given: the machine is then the one that ran the notebook; and ``graph``, what the
+    log of its chapter's task graph says of the computing behind the cache it read,
+    :func:`replica.experiments.chapters.run_record`). A log, not a result (it differs run to
+    run); the report's run statement is built from it."""
     from replica.book.figures import _git_commit
 
     path = Path(froot) / "RUN.json"
@@ -258,6 +260,8 @@ def log_run(froot: Path, notebook: str, mode: str, seed: int, wall_s: float,
                      "commit": _git_commit(), "machine": machine()}
     if scheduler is not None:
         log[notebook]["scheduler"] = scheduler
+    if graph is not None:
+        log[notebook]["graph"] = graph
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(dict(sorted(log.items())), indent=1) + "\n")
     return path
@@ -315,7 +319,7 @@ def run_graph(chosen, mode: str, seed: int = 0, scheduler: str | None = None):
     tasks run (None when no chosen chapter has a graph)."""
     from replica.experiments import chapters as book_chapters
 
-    graphed = [c for c in chosen if c in book_chapters.CHAPTERS]
+    graphed = _graphed(chosen)
     if not graphed:
         return None
     where = f" scheduler={scheduler}" if scheduler else ""
@@ -325,6 +329,13 @@ def run_graph(chosen, mode: str, seed: int = 0, scheduler: str | None = None):
     table = book_chapters.run(graphed, mode, seed, scheduler=scheduler, progress=True)
     print(f"[reproduce] {len(table)} tasks done in {time.perf_counter() - t0:.0f} s", flush=True)
     return table
+
+
+def _graphed(chosen) -> list[str]:
+    """The chapters of ``chosen`` that declare a task graph."""
+    from replica.experiments import chapters as book_chapters
+
+    return [c for c in chosen if c in book_chapters.CHAPTERS]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -371,6 +382,10 @@ def main(argv: list[str] | None = None) -> int:
     if "ch03" in chosen:
         _check_data(parser, root)
     run_graph(chosen, mode, ns.seed, ns.scheduler)
+    from replica.experiments.chapters import run_record
+
+    graphed = _graphed(chosen)
+    record = run_record(graphed, mode, ns.seed) if graphed else None
     for ch in chosen:
         t0 = time.perf_counter()
         where = f" scheduler={ns.scheduler}" if ns.scheduler else ""
@@ -379,7 +394,7 @@ def main(argv: list[str] | None = None) -> int:
         out = run_notebook(known[ch], mode, ns.seed, root, scheduler=ns.scheduler)
         wall = time.perf_counter() - t0
         log_run(figures_root(mode, root), known[ch].stem, mode, ns.seed, wall,
-                scheduler=ns.scheduler)
+                scheduler=ns.scheduler, graph=record if ch in graphed else None)
         print(f"[reproduce] {ch} done in {wall:.0f} s -> {out.relative_to(root)}", flush=True)
     ledger = finish_ledger(mode, root)
     print(summary_markdown(ledger))

@@ -19,7 +19,7 @@ import pandas as pd
 
 from replica.experiments import graph
 
-__all__ = ["CHAPTERS", "tasks", "run", "critical_path"]
+__all__ = ["CHAPTERS", "tasks", "run", "critical_path", "log_path", "run_record"]
 
 #: the book's chapters (as the notebooks are named, ``ch05``) and the modules that declare
 #: their tasks
@@ -78,4 +78,31 @@ def run(chapters, mode: str, seed: int = 0, *, workers: int = 2, scheduler: str 
     cache.stamp_kernels(ch5.cache_dir(mode))
     return ch5.run_tasks(graph_tasks, only=only, workers=workers, scheduler=scheduler,
                          progress=progress, desc=f"{'+'.join(chosen)} {mode}",
-                         log=ch5.cache_dir(mode) / f"run_{'+'.join(chosen)}_s{seed}.csv")
+                         log=log_path(chosen, mode, seed))
+
+
+def log_path(chapters, mode: str, seed: int = 0):
+    """The log of the runs of the graph of ``chapters`` (:func:`graph.read_log`): beside
+    chapter 5's cache, ``run_<chapters>_s<seed>.csv``; every run that resumes the graph adds
+    the tasks it did."""
+    from replica.experiments import ch5
+
+    return ch5.cache_dir(mode) / f"run_{'+'.join(_chapters(chapters))}_s{seed}.csv"
+
+
+def run_record(chapters, mode: str, seed: int = 0) -> dict | None:
+    """What the log of the graph of ``chapters`` says of the computing behind the cache
+    (None: no log): ``tasks`` (the distinct tasks done), ``computed_h`` (their wall time on
+    the workers, added up: core-hours, the workers having one thread each), ``runs`` (how
+    many runs did some of them: an interrupted graph is resumed by the next) and ``first`` /
+    ``last`` (when the first and the last of those runs started, UTC; empty for a log of the
+    earlier layout). The time of a run killed inside a task is not counted."""
+    path = log_path(chapters, mode, seed)
+    if not path.is_file():
+        return None
+    log = graph.read_log(path)
+    runs = sorted(r for r in log.run.unique() if r)
+    return {"tasks": int(log.task.nunique()),
+            "computed_h": round(float(log.wall_s.sum()) / 3600, 2),
+            "runs": int(log.run.nunique()), "first": runs[0] if runs else "",
+            "last": runs[-1] if runs else ""}

@@ -7,7 +7,8 @@ A chapter declares its work as ``tasks(mode, seed) -> {key: Task}`` in its own m
 that schedules the longest chains first. The cache is the source of truth: a task reads its
 inputs from it and writes its result there, and a finished task finds its result and returns
 at once, so a run that was interrupted resumes where it stopped. :func:`run` returns the table
-of tasks run (the run's log) and can write it as CSV.
+of tasks run and can keep a log of them as CSV, one line per task as it finishes, that the
+runs resuming one graph add to (:func:`read_log` reads it back).
 
 Example, a toy graph run in this process::
 
@@ -22,6 +23,8 @@ Example, a toy graph run in this process::
 from __future__ import annotations
 
 import contextlib
+import csv
+import io
 import logging
 import math
 import os
@@ -30,6 +33,7 @@ import warnings
 from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 
 import pandas as pd
@@ -37,7 +41,12 @@ import pandas as pd
 from replica._project import OtherKernelsWarning, numeric_platform, other_kernels_allowed
 from replica.experiments import scheduler_address
 
-__all__ = ["Task", "task_name", "subgraph", "plan", "critical_path", "run"]
+__all__ = ["Task", "task_name", "subgraph", "plan", "critical_path", "run", "read_log",
+           "LOG_COLUMNS"]
+
+#: the columns of a run's log file: when the run that did the task started (UTC), the task,
+#: its group, its wall time on its worker (s) and when it finished, from that run's start (s)
+LOG_COLUMNS = ("run", "task", "group", "wall_s", "finished_s")
 
 
 @dataclass(frozen=True)
@@ -262,9 +271,11 @@ def run(tasks: Mapping, *, only=None, workers: int = 2, scheduler: str | None = 
     progress bar (``desc``) counts the tasks done, per group, and names the last one.
 
     Returns the table of tasks run (``task``, ``group``, ``wall_s``, ``finished_s`` from the
-    start), written to ``log`` as CSV when given (the run's log, not a result). A failing task
-    stops the run: the tasks not yet done are cancelled and a RuntimeError names the task that
-    failed."""
+    start). ``log``: a CSV file that each task is added to as it finishes (:data:`LOG_COLUMNS`,
+    ``run`` the UTC time this call started), so that an interrupted run keeps the record of
+    what it did and the runs that resume a graph add up (:func:`read_log`); the log of the
+    machine, not a result. A failing task stops the run: the tasks not yet done are cancelled
+    and a RuntimeError names the task that failed."""
     graph = plan(tasks, only)
     if isinstance(workers, bool) or not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
@@ -287,12 +298,19 @@ def run(tasks: Mapping, *, only=None, workers: int = 2, scheduler: str | None = 
     names = {k: f"{task_name(k)}-{token}" for k in graph}
     rows: list = []
     t0 = time.time()
+    started = datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+    log_path = Path(log) if log is not None else None
+    if log_path is not None:
+        log_path.parent.mkdir(parents=True, exist_ok=True)
     bar = _Progress(graph, tasks, desc, progress)
 
     def finish(key, wall):
         group = _group(key, tasks[key])
-        rows.append({"task": task_name(key), "group": group, "wall_s": wall,
-                     "finished_s": time.time() - t0})
+        row = {"task": task_name(key), "group": group, "wall_s": wall,
+               "finished_s": time.time() - t0}
+        rows.append(row)
+        if log_path is not None:
+            _append_log(log_path, {"run": started, **row})
         bar.update(group, task_name(key))
 
     try:
@@ -302,12 +320,41 @@ def run(tasks: Mapping, *, only=None, workers: int = 2, scheduler: str | None = 
             _run_on_cluster(graph, tasks, names, finish, scheduler, workers, desc, check)
     finally:
         bar.close()
-    table = pd.DataFrame(rows, columns=["task", "group", "wall_s", "finished_s"])
-    if log is not None:
-        path = Path(log)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        table.to_csv(path, index=False)
-    return table
+    return pd.DataFrame(rows, columns=["task", "group", "wall_s", "finished_s"])
+
+
+def _append_log(path: Path, row: dict) -> None:
+    """One line of a run's log, written in one call (with the header when the file is new). A
+    log of an earlier layout is rewritten in this one first, and a line a kill cut short is
+    ended, so that the new line stands on its own."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=LOG_COLUMNS, lineterminator="\n")
+    text = path.read_text() if path.is_file() else ""
+    if not text:
+        writer.writeheader()
+    elif text.split("\n", 1)[0] != ",".join(LOG_COLUMNS):
+        read_log(path).to_csv(path, index=False, float_format="%.3f")
+    elif not text.endswith("\n"):
+        buf.write("\n")
+    writer.writerow({k: (f"{v:.3f}" if isinstance(v, float) else v) for k, v in row.items()})
+    with open(path, "a") as f:
+        f.write(buf.getvalue())
+
+
+def read_log(path: str | os.PathLike) -> pd.DataFrame:
+    """The log of the runs of a graph (:func:`run`'s ``log``): one row per task done, the
+    runs that resumed it one after the other (:data:`LOG_COLUMNS`). A last line cut short by
+    a kill is left out; a file in the layout of earlier versions (one run, no ``run``
+    column) reads with an empty ``run``."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no run log at {path}")
+    table = pd.read_csv(path, on_bad_lines="skip")
+    if "run" not in table:
+        table.insert(0, "run", "")
+    table["run"] = table["run"].fillna("").astype(str)
+    table = table.dropna(subset=["wall_s", "finished_s"])
+    return table.loc[:, list(LOG_COLUMNS)].reset_index(drop=True)
 
 
 def _run_synchronous(graph, tasks, names, finish) -> None:
