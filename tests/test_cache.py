@@ -3,6 +3,8 @@ refused with what to do, and an interrupted write never leaves a file without it
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -248,3 +250,23 @@ def test_a_copy_into_its_own_folder_or_of_no_folder_is_refused(tmp_path):
         cache.copy(tmp_path / "absent", tmp_path / "x")
     with pytest.raises(ValueError, match="max_bytes must be a non-negative int"):
         cache.copy(tmp_path, tmp_path.parent / "x", max_bytes=-1)
+
+
+def test_a_graphs_log_is_merged_line_by_line(tmp_path):
+    from replica.experiments import graph
+
+    src, dst = tmp_path / "src", tmp_path / "dst"
+    src.mkdir()
+    log = src / "run_all_s0.csv"
+    graph.run({("a",): graph.Task(print, ("a",))}, workers=1, progress=False, log=log)
+    assert cache.copy(src, dst)["copied"] == [str(dst / log.name)]
+    # another run adds to the log here, and one elsewhere to the copy: the next copy has both
+    time.sleep(1.1)
+    graph.run({("b",): graph.Task(print, ("b",))}, workers=1, progress=False, log=log)
+    time.sleep(1.1)
+    graph.run({("c",): graph.Task(print, ("c",))}, workers=1, progress=False,
+              log=dst / log.name)
+    assert cache.copy(src, dst)["copied"] == [str(dst / log.name)]
+    merged = graph.read_log(dst / log.name)
+    assert merged.task.tolist() == ["a", "c", "b"] and merged.run.nunique() == 3
+    assert cache.copy(src, dst)["same"] == [str(dst / log.name)]

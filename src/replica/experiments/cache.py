@@ -281,7 +281,9 @@ def copy(src: str | os.PathLike, dst: str | os.PathLike, *,
     (one with a ``LATEST`` pointer) only the checkpoint it names, checked against its
     manifest; temporary files never. What ``dst`` has already is left alone when it is the
     same, or a checkpoint at least as far on; a hashed file or a stamp there that differs is a
-    conflict, left as it is and reported. ``max_bytes``: files larger than this stay behind
+    conflict, left as it is and reported. A task graph's log (no hash: it grows as tasks
+    finish) goes line by line, the lines the copy lacks added to it, so that the logs of the
+    runs in both places add up. ``max_bytes``: files larger than this stay behind
     (results a run recomputes in minutes, such as the SOMs' training data).
 
     Returns ``{"copied", "same", "kept", "large", "damaged", "unsealed", "conflict"}``, each a
@@ -311,6 +313,9 @@ def copy(src: str | os.PathLike, dst: str | os.PathLike, *,
                 _copy_file(f, d / f.name)
 
     def _copy_file(f: Path, t: Path) -> None:
+        if _is_run_log(f):
+            _merge_log(f, t)
+            return
         sealed = f.suffix in SEALED_SUFFIXES
         if sealed:
             whole = _quiet_check(f)
@@ -335,8 +340,36 @@ def copy(src: str | os.PathLike, dst: str | os.PathLike, *,
             os.replace(tmp, t)
         report["copied"].append(str(t))
 
+    def _merge_log(f: Path, t: Path) -> None:
+        """A graph's log goes line by line: the lines ``t`` lacks are added to it (the runs
+        that resumed the graph in either place)."""
+        new = f.read_text().splitlines()
+        old = t.read_text().splitlines() if t.is_file() else []
+        if old and old[0] != new[0]:
+            report["conflict"].append(str(t))
+            return
+        have = set(old)
+        lines = (old or new[:1]) + [line for line in new[1:] if line not in have]
+        if lines == old:
+            report["same"].append(str(t))
+            return
+        t.parent.mkdir(parents=True, exist_ok=True)
+        _put(t, "\n".join(lines) + "\n")
+        report["copied"].append(str(t))
+
     walk(src, dst)
     return report
+
+
+def _is_run_log(path: Path) -> bool:
+    """Whether ``path`` is the log of a task graph's runs (:func:`replica.experiments.graph.run`),
+    which has no hash: it is added to as the tasks finish."""
+    from replica.experiments.graph import LOG_COLUMNS
+
+    if path.suffix != ".csv":
+        return False
+    with open(path) as fh:
+        return fh.readline().rstrip("\n") == ",".join(LOG_COLUMNS)
 
 
 def main(argv: list[str] | None = None) -> int:
