@@ -47,6 +47,7 @@ def test_the_log_keeps_each_task_as_it_finishes_and_the_runs_that_resume_add_to_
     first = graph.read_log(log)
     assert first.task.tolist() == ["a", "b"] and first.run.nunique() == 1  # kept when c failed
     assert list(first.columns) == list(graph.LOG_COLUMNS)
+    assert graph.is_log(log) and not graph.is_log(out) and not graph.is_log(tmp_path / "x.csv")
     time.sleep(1.1)  # the runs are told apart by their start, to the second
     tasks[("c",)] = Task(_write, (str(out), "c"), deps=(("b",),))
     graph.run(tasks, workers=1, progress=False, log=log)

@@ -313,7 +313,9 @@ def copy(src: str | os.PathLike, dst: str | os.PathLike, *,
                 _copy_file(f, d / f.name)
 
     def _copy_file(f: Path, t: Path) -> None:
-        if _is_run_log(f):
+        from replica.experiments.graph import is_log
+
+        if is_log(f):
             _merge_log(f, t)
             return
         sealed = f.suffix in SEALED_SUFFIXES
@@ -361,15 +363,6 @@ def copy(src: str | os.PathLike, dst: str | os.PathLike, *,
     return report
 
 
-def _is_run_log(path: Path) -> bool:
-    """Whether ``path`` is the log of a task graph's runs (:func:`replica.experiments.graph.run`),
-    which has no hash: it is added to as the tasks finish."""
-    from replica.experiments.graph import LOG_COLUMNS
-
-    if path.suffix != ".csv":
-        return False
-    with open(path) as fh:
-        return fh.readline().rstrip("\n") == ",".join(LOG_COLUMNS)
 
 
 def main(argv: list[str] | None = None) -> int:

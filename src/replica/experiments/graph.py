@@ -41,8 +41,8 @@ import pandas as pd
 from replica._project import OtherKernelsWarning, numeric_platform, other_kernels_allowed
 from replica.experiments import scheduler_address
 
-__all__ = ["Task", "task_name", "subgraph", "plan", "critical_path", "run", "read_log",
-           "LOG_COLUMNS"]
+__all__ = ["Task", "task_name", "subgraph", "plan", "critical_path", "run", "is_log",
+           "read_log", "LOG_COLUMNS"]
 
 #: the columns of a run's log file: when the run that did the task started (UTC), the task,
 #: its group, its wall time on its worker (s) and when it finished, from that run's start (s)
@@ -339,6 +339,16 @@ def _append_log(path: Path, row: dict) -> None:
     writer.writerow({k: (f"{v:.3f}" if isinstance(v, float) else v) for k, v in row.items()})
     with open(path, "a") as f:
         f.write(buf.getvalue())
+
+
+def is_log(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is the log of a graph's runs (:func:`run`'s ``log``; it has no hash:
+    it grows as the tasks finish)."""
+    path = Path(path)
+    if path.suffix != ".csv" or not path.is_file():
+        return False
+    with open(path) as fh:
+        return fh.readline().rstrip("\n") == ",".join(LOG_COLUMNS)
 
 
 def read_log(path: str | os.PathLike) -> pd.DataFrame:
