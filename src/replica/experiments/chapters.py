@@ -17,6 +17,7 @@ import importlib
 
 import pandas as pd
 
+from replica._validation import check_seed
 from replica.experiments import graph
 
 __all__ = ["CHAPTERS", "tasks", "run", "critical_path", "log_path", "run_record"]
@@ -87,6 +88,7 @@ def log_path(chapters, mode: str, seed: int = 0):
     the tasks it did."""
     from replica.experiments import ch5
 
+    seed = check_seed(seed)
     return ch5.cache_dir(mode) / f"run_{'+'.join(_chapters(chapters))}_s{seed}.csv"
 
 
