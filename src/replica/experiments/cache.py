@@ -288,6 +288,8 @@ def copy(src: str | os.PathLike, dst: str | os.PathLike, *,
 
     Returns ``{"copied", "same", "kept", "large", "damaged", "unsealed", "conflict"}``, each a
     list of paths."""
+    from replica.experiments.graph import is_log
+
     src, dst = Path(src), Path(dst)
     if not src.is_dir():
         raise FileNotFoundError(f"no cache folder at {src}")
@@ -313,8 +315,6 @@ def copy(src: str | os.PathLike, dst: str | os.PathLike, *,
                 _copy_file(f, d / f.name)
 
     def _copy_file(f: Path, t: Path) -> None:
-        from replica.experiments.graph import is_log
-
         if is_log(f):
             _merge_log(f, t)
             return
@@ -361,8 +361,6 @@ def copy(src: str | os.PathLike, dst: str | os.PathLike, *,
 
     walk(src, dst)
     return report
-
-
 
 
 def main(argv: list[str] | None = None) -> int:
