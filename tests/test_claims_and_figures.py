@@ -316,8 +316,8 @@ def test_the_run_statement_gives_the_computing_behind_the_graphs_cache(project):
     assert json.loads(log.read_text())["ch06_beyond"]["graph"] == record
     text = "\n".join(claims.run_statement(run.out))
     assert ("The task graph that ch05_architecture and ch06_beyond read from the cache: 161 "
-            "tasks, 16.2 core-hours on its workers, in 3 runs that resumed it, the first "
-            "started 2026-12-25T15:12:12Z, the last 2026-12-26T09:00:00Z") in text
+            "tasks, at least 16.2 core-hours on its workers, in 3 runs that resumed it, the "
+            "first started 2026-12-25T15:12:12Z, the last 2026-12-26T09:00:00Z") in text
 
 
 def test_the_run_statement_says_whether_the_packages_were_the_locks(project):

@@ -426,9 +426,11 @@ def run_statement(root: Path) -> list[str]:
         when = (f", the first started {g['first']}, the last {g['last']}" if g.get("first")
                 else "")
         out.append(f"The task graph that {' and '.join(nbs)} read from the cache: "
-                   f"{g['tasks']} tasks, {g['computed_h']:.1f} core-hours on its workers, in "
-                   f"{g['runs']} run{'s' if g['runs'] != 1 else ''} that resumed it{when} "
-                   "(the wall times above are the notebooks' own, on the cache it left).")
+                   f"{g['tasks']} tasks, at least {g['computed_h']:.1f} core-hours on its "
+                   f"workers, in {g['runs']} run{'s' if g['runs'] != 1 else ''} that resumed "
+                   f"it{when} (the task calls that finished: a task resumed after an "
+                   "interruption counts from its resume; the wall times above are the "
+                   "notebooks' own, on the cache it left).")
     packages = [m.get("packages") for m in (r.get("machine", {}) for r in log.values())]
     if packages and all(p == "the lock" for p in packages):
         out.append("Every notebook ran on the packages of the lock (`constraints.txt`).")

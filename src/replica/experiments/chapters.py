@@ -98,7 +98,9 @@ def run_record(chapters, mode: str, seed: int = 0) -> dict | None:
     the workers, added up: core-hours, the workers having one thread each), ``runs`` (how
     many runs did some of them: an interrupted graph is resumed by the next) and ``first`` /
     ``last`` (when the first and the last of those runs started, UTC; empty for a log of the
-    earlier layout). The time of a run killed inside a task is not counted."""
+    earlier layout). Only the task calls that finished count: the part of a task done before
+    an interruption, which its resume does not repeat, is not in the log, so ``computed_h``
+    is a lower bound."""
     path = log_path(chapters, mode, seed)
     if not path.is_file():
         return None
