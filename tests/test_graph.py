@@ -129,13 +129,16 @@ def test_progress_counts_tasks_per_group(capsys):
     graph.run(tasks, workers=1, progress=True, desc="toy")
     err = capsys.readouterr().err
     assert "toy" in err and "3/3" in err and "task/s" in err and "done " in err
+    tasks[("learn", "a")] = Task(print, ("learn",), deps=(("som", "a"),), group="learning",
+                                 cost=6.0)
     bar = graph._Progress(graph.plan(tasks), tasks, "toy", enabled=False)
-    bar.update("som", "som/a")
-    assert bar.text == "som 1/2; done som/a"           # the groups under way, then the task
-    bar.update("som", "som/b")
-    assert bar.text == "done som/b"
-    bar.update("learning", "learn/a")
-    assert bar.done == {"som": 2, "learning": 1}
+    bar.update("som", "som/a", 1.0)
+    # the share of the work by cost, the groups under way, then the task
+    assert bar.text == "work 12%; som 1/2; done som/a"
+    bar.update("som", "som/b", 1.0)
+    assert bar.text == "work 25%; done som/b"
+    bar.update("learning", "learn/a", 6.0)
+    assert bar.done == {"som": 2, "learning": 1} and bar.text == "work 100%; done learn/a"
 
 
 TOY = '''

@@ -218,24 +218,29 @@ def _call(fn, args, *upstream) -> float:
 
 
 class _Progress:
-    """The run's progress: one bar over the tasks, with the counts done per group and the
-    task that finished last."""
+    """The run's progress: one bar over the tasks, with the share of the work done (by the
+    tasks' costs: one learning run weighs as much as hundreds of small tasks), the counts done
+    per group and the task that finished last."""
 
     def __init__(self, graph, tasks, desc, enabled):
         self.total = Counter(_group(k, tasks[k]) for k in graph)
         self.done: Counter = Counter()
+        self.work = sum(tasks[k].cost for k in graph)
+        self.work_done = 0.0
         self.text = ""
         self.bar = None
         if enabled:
             from tqdm.auto import tqdm
             self.bar = tqdm(total=len(graph), desc=desc, unit="task")
 
-    def update(self, group, name):
+    def update(self, group, name, cost):
         self.done[group] += 1
-        # the groups under way, with their counts, then the task just done
+        self.work_done += cost
+        # the share of the work, the groups under way with their counts, the task just done
+        share = f"work {100 * self.work_done / self.work:.0f}%" if self.work > 0 else ""
         counts = ", ".join(f"{g} {self.done[g]}/{n}" for g, n in self.total.items()
                            if 0 < self.done[g] < n)
-        self.text = f"{counts}; done {name}" if counts else f"done {name}"
+        self.text = "; ".join(t for t in (share, counts, f"done {name}") if t)
         if self.bar is not None:
             self.bar.set_postfix_str(self.text, refresh=False)
             self.bar.update(1)
@@ -311,7 +316,7 @@ def run(tasks: Mapping, *, only=None, workers: int = 2, scheduler: str | None = 
         rows.append(row)
         if log_path is not None:
             _append_log(log_path, {"run": started, **row})
-        bar.update(group, task_name(key))
+        bar.update(group, task_name(key), tasks[key].cost)
 
     try:
         if scheduler == "synchronous" or (scheduler is None and workers == 1):
