@@ -270,3 +270,17 @@ def test_a_cluster_whose_worker_runs_other_kernels_runs_no_task(tmp_path):
         else:
             os.environ["NPY_DISABLE_CPU_FEATURES"] = before
     assert not out.exists()
+
+
+def test_a_run_kept_in_the_repository_is_pointed_to_until_this_cache_has_its_own(
+        tmp_path, monkeypatch):
+    from replica.experiments import ch5
+
+    monkeypatch.setenv("REPLICA_CACHE_DIR", str(tmp_path / "cache"))
+    kept = tmp_path / "kept"
+    assert chapters.kept_run("smoke", root=kept) is None                 # nothing kept
+    (kept / "ch5" / "smoke" / ch5._source_hash()).mkdir(parents=True)
+    assert chapters.kept_run("smoke", root=kept) == kept
+    assert chapters.kept_run("quick", root=kept) is None                 # kept of another mode
+    ch5.cache_dir("smoke").mkdir(parents=True)
+    assert chapters.kept_run("smoke", root=kept) is None                 # this cache has its own

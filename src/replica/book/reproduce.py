@@ -381,6 +381,16 @@ def main(argv: list[str] | None = None) -> int:
                          "pass --allow-dirty, which the manifest records as +dirty)")
     if "ch03" in chosen:
         _check_data(parser, root)
+    if _graphed(chosen):
+        from replica.experiments.ch5 import runs as ch5_runs
+        from replica.experiments.chapters import kept_run
+
+        kept = kept_run(mode)
+        if kept is not None:
+            print(f"[reproduce] {kept.relative_to(root)} holds a run of this code under way "
+                  "(runs/README.md); this run starts on an empty cache instead. To resume "
+                  "that one, stop here and run: python -m replica.experiments.cache copy "
+                  f"{kept.relative_to(root)} {ch5_runs._cache_root()}", flush=True)
     run_graph(chosen, mode, ns.seed, ns.scheduler)
     from replica.experiments.chapters import run_record
 

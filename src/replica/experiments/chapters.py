@@ -20,7 +20,8 @@ import pandas as pd
 from replica._validation import check_seed
 from replica.experiments import graph
 
-__all__ = ["CHAPTERS", "tasks", "run", "critical_path", "log_path", "run_record"]
+__all__ = ["CHAPTERS", "tasks", "run", "critical_path", "log_path", "run_record",
+           "kept_run"]
 
 #: the book's chapters (as the notebooks are named, ``ch05``) and the modules that declare
 #: their tasks
@@ -110,3 +111,18 @@ def run_record(chapters, mode: str, seed: int = 0) -> dict | None:
             "computed_h": round(float(log.wall_s.sum()) / 3600, 2),
             "runs": int(log.run.nunique()), "first": runs[0] if runs else "",
             "last": runs[-1] if runs else ""}
+
+
+def kept_run(mode: str, root=None):
+    """The cache of a run of this code under way kept in the repository (``runs/cache``, see
+    ``runs/README.md``) when this machine's cache has none of its own yet: the folder to copy
+    from (``python -m replica.experiments.cache copy runs/cache <cache root>``), else None."""
+    from pathlib import Path
+
+    from replica._project import project_root
+    from replica.experiments import ch5
+
+    here = ch5.cache_dir(mode)
+    kept_root = Path(root) if root is not None else project_root() / "runs" / "cache"
+    kept = kept_root / here.relative_to(ch5.runs._cache_root())
+    return kept_root if kept.is_dir() and not here.is_dir() else None
