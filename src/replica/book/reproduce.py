@@ -381,7 +381,8 @@ def main(argv: list[str] | None = None) -> int:
                          "pass --allow-dirty, which the manifest records as +dirty)")
     if "ch03" in chosen:
         _check_data(parser, root)
-    if _graphed(chosen):
+    graphed = _graphed(chosen)
+    if graphed:
         from replica.experiments.ch5 import runs as ch5_runs
         from replica.experiments.chapters import kept_run
 
@@ -394,7 +395,6 @@ def main(argv: list[str] | None = None) -> int:
     run_graph(chosen, mode, ns.seed, ns.scheduler)
     from replica.experiments.chapters import run_record
 
-    graphed = _graphed(chosen)
     record = run_record(graphed, mode, ns.seed) if graphed else None
     for ch in chosen:
         t0 = time.perf_counter()

@@ -334,13 +334,18 @@ def _append_log(path: Path, row: dict) -> None:
     ended, so that the new line stands on its own."""
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=LOG_COLUMNS, lineterminator="\n")
-    text = path.read_text() if path.is_file() else ""
-    if not text:
+    size = path.stat().st_size if path.is_file() else 0
+    if not size:
         writer.writeheader()
-    elif text.split("\n", 1)[0] != ",".join(LOG_COLUMNS):
-        read_log(path).to_csv(path, index=False, float_format="%.3f")
-    elif not text.endswith("\n"):
-        buf.write("\n")
+    else:  # the header and the last byte only, not the whole log at every task
+        with open(path, "rb") as fh:
+            header = fh.readline().decode().rstrip("\n")
+            fh.seek(size - 1)
+            ended = fh.read(1) == b"\n"
+        if header != ",".join(LOG_COLUMNS):
+            read_log(path).to_csv(path, index=False, float_format="%.3f")
+        elif not ended:
+            buf.write("\n")
     writer.writerow({k: (f"{v:.3f}" if isinstance(v, float) else v) for k, v in row.items()})
     with open(path, "a") as f:
         f.write(buf.getvalue())
